@@ -1,0 +1,1 @@
+"""From pixels to segments and feature tensors; knows no words."""

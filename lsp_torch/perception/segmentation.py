@@ -1,0 +1,153 @@
+"""Object segmentation of RGB images without the annotation (section VI-A of the seed paper, for RGB).
+
+Region growing joins neighbouring saturated pixels of similar Lab colour, which splits the renders into
+faces (a cube shows up to three, each shaded differently and bounded by black outlines). Adjacent regions of
+the same hue are then merged greedily, most convex union first: a face group is accepted as one object while
+the convex hull of its pixels is almost entirely covered by foreground (other objects in front count as
+cover, so occluded objects still merge, while a small cube on a large one, or a cube in front of a cube of
+the same colour, leaves background inside the hull and stays apart). Boxes with aspect ratio beyond 1:10 and
+specks are dropped. ``oracle`` segmentation takes the annotated boxes instead, for ablations.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from lsp_torch.data.corpus import Scene
+
+__all__ = ["Segment", "SegmentationParams", "segment_rgb", "oracle_segments", "filter_boxes"]
+
+
+@dataclass(frozen=True)
+class SegmentationParams:
+    """Settings of the RGB segmenter (``conf/segmentation/auto.yaml``)."""
+
+    saturation: float = 0.3  # min (max-min)/max of a foreground pixel
+    value: float = 0.12  # min brightness of a foreground pixel (outlines are black)
+    color_step: float = 18.0  # max Lab distance between neighbouring pixels of one region
+    min_region: int = 100  # regions smaller than this (JPEG slivers along outlines) are ignored
+    hue_degrees: float = 30.0  # max angle between mean (a, b) chroma of regions that may merge
+    cover: float = 0.97  # min share of a merged group's convex hull that is foreground
+    gap: int = 3  # outline width bridged when testing adjacency, in pixels
+    min_area: int = 150  # specks below this are dropped
+    max_aspect: float = 10.0  # boxes with aspect ratio beyond 1:max_aspect are dropped
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One image segment: its box ``(x, y, w, h)`` and, where known, its pixel mask."""
+
+    box: tuple[int, int, int, int]
+    mask: np.ndarray | None = None  # bool [H, W]
+    source: str = "auto"  # "auto" or the annotated object id for oracle segments
+
+    @property
+    def area(self) -> int:
+        return int(self.mask.sum()) if self.mask is not None else self.box[2] * self.box[3]
+
+
+def _regions(image_bgr: np.ndarray, p: SegmentationParams) -> tuple[np.ndarray, np.ndarray]:
+    """Label map of colour-grown regions over foreground pixels (-1 elsewhere), and the Lab image."""
+    f = image_bgr.astype(np.float32) / 255.0
+    mx, mn = f.max(axis=2), f.min(axis=2)
+    sat = (mx - mn) / np.maximum(mx, 1e-6)
+    fg = (sat > p.saturation) & (mx > p.value)
+    lab = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2LAB).astype(np.float32)
+    h, w = fg.shape
+    idx = np.arange(h * w).reshape(h, w)
+    rows, cols = [], []
+    for dy, dx in ((0, 1), (1, 0)):
+        both = fg[: h - dy, : w - dx] & fg[dy:, dx:]
+        step = np.linalg.norm(lab[: h - dy, : w - dx] - lab[dy:, dx:], axis=2)
+        ok = both & (step < p.color_step)
+        rows.append(idx[: h - dy, : w - dx][ok])
+        cols.append(idx[dy:, dx:][ok])
+    r, c = np.concatenate(rows), np.concatenate(cols)
+    graph = coo_matrix((np.ones(len(r), dtype=np.int8), (r, c)), shape=(h * w, h * w))
+    _, labels = connected_components(graph, directed=False)
+    labels = labels.reshape(h, w)
+    labels[~fg] = -1
+    return labels, lab
+
+
+def _hue_angle(u: np.ndarray, v: np.ndarray) -> float:
+    cos = float(np.dot(u, v) / (np.linalg.norm(u) * np.linalg.norm(v) + 1e-6))
+    return float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
+
+
+def _hull_cover(mask: np.ndarray, foreground: np.ndarray) -> float:
+    pts = cv2.findNonZero(mask.astype(np.uint8))
+    hull = cv2.convexHull(pts)
+    hull_mask = np.zeros(mask.shape, np.uint8)
+    cv2.fillConvexPoly(hull_mask, hull, 1)
+    inside = hull_mask.astype(bool)
+    return float((inside & foreground).sum() / max(inside.sum(), 1))
+
+
+def filter_boxes(segments: list[Segment], min_area: int, max_aspect: float) -> list[Segment]:
+    """Drop specks and boxes with aspect ratio beyond ``1:max_aspect``."""
+    kept = []
+    for s in segments:
+        _, _, w, h = s.box
+        if s.area < min_area or max(w / max(h, 1), h / max(w, 1)) > max_aspect:
+            continue
+        kept.append(s)
+    return kept
+
+
+def segment_rgb(image_bgr: np.ndarray, params: SegmentationParams | None = None) -> list[Segment]:
+    """Segment an 8-bit BGR image into objects; segments come ordered left to right by box centre."""
+    p = params or SegmentationParams()
+    labels, lab = _regions(image_bgr, p)
+    ids, counts = np.unique(labels[labels >= 0], return_counts=True)
+    masks = {int(i): labels == i for i in ids[counts >= p.min_region]}
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * p.gap + 1, 2 * p.gap + 1))
+    foreground = cv2.morphologyEx((labels >= 0).astype(np.uint8), cv2.MORPH_CLOSE, kernel).astype(bool)
+    grown = {i: cv2.dilate(m.astype(np.uint8), kernel).astype(bool) for i, m in masks.items()}
+    chroma = {i: lab[m][:, 1:].mean(axis=0) - 128.0 for i, m in masks.items()}
+    cover_cache: dict[tuple[int, int], float] = {}
+    while True:
+        best: tuple[float, int, int] | None = None
+        keys = sorted(masks)
+        for n, a in enumerate(keys):
+            for b in keys[n + 1 :]:
+                if not (grown[a] & masks[b]).any() or _hue_angle(chroma[a], chroma[b]) > p.hue_degrees:
+                    continue
+                if (a, b) not in cover_cache:
+                    cover_cache[(a, b)] = _hull_cover(masks[a] | masks[b], foreground)
+                score = cover_cache[(a, b)]
+                if best is None or score > best[0]:
+                    best = (score, a, b)
+        if best is None or best[0] < p.cover:
+            break
+        _, a, b = best
+        masks[a] = masks[a] | masks.pop(b)
+        grown[a] = grown[a] | grown.pop(b)
+        chroma[a] = lab[masks[a]][:, 1:].mean(axis=0) - 128.0
+        cover_cache = {k: v for k, v in cover_cache.items() if a not in k and b not in k}
+    # Give each object back its black outline: dark pixels within the gap of its faces.
+    dark = image_bgr.max(axis=2) < 255 * max(p.value, 0.25)
+    segments = []
+    for m in masks.values():
+        full = m | (cv2.dilate(m.astype(np.uint8), kernel).astype(bool) & dark)
+        ys, xs = np.nonzero(full)
+        box = (int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1))
+        segments.append(Segment(box=box, mask=full))
+    segments = filter_boxes(segments, p.min_area, p.max_aspect)
+    return sorted(segments, key=lambda s: (s.box[0] + s.box[2] / 2, s.box[1]))
+
+
+def oracle_segments(scene: Scene) -> list[Segment]:
+    """The annotated boxes as segments (masks are the boxes), in annotation order."""
+    segs = []
+    for obj in scene.objects:
+        x, y, w, h = obj.bbox
+        mask = np.zeros((scene.height, scene.width), dtype=bool)
+        mask[max(y, 0) : y + h, max(x, 0) : x + w] = True
+        segs.append(Segment(box=(x, y, w, h), mask=mask, source=obj.id))
+    return segs
