@@ -1,0 +1,182 @@
+"""Feature tensors of a segmented scene: φ_cat(e) per segment and φ_rel(e1, e2) per ordered pair.
+
+Category features (section VII-A): a compact HOG descriptor (OpenCV) of the segment's crop with the background
+greyed out, an RGB colour histogram of its pixels, and box geometry normalised by the image and by the scene's
+largest segment (size words need geometry: HOG and colour alone only reach 0.82 on GRE3D3 sizes). Each block is
+normalised on its own scale so that no block drowns the others.
+Relation features: overlap, centre and edge offsets normalised by box sizes, distance, size ratio and the
+contact of one box's bottom edge with the other's top.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+import torch
+
+from lsp_torch.perception.segmentation import Segment
+
+__all__ = ["FeatureParams", "SceneFeatures", "scene_features", "CAT_BLOCKS", "REL_NAMES", "GEOMETRY_NAMES"]
+
+GEOMETRY_NAMES = (
+    "area", "width", "height", "centre_x", "centre_y", "left", "top", "right", "bottom",
+    "log_aspect", "fill", "area_vs_largest", "height_vs_tallest", "width_vs_widest",
+)  # fmt: skip
+REL_NAMES = (
+    "overlap_of_first", "overlap_of_second", "dx_centre", "dy_centre", "dx_image", "dy_image",
+    "left_minus_right", "right_minus_left", "top_minus_bottom", "bottom_minus_top", "bottom_minus_bottom",
+    "distance", "log_area_ratio", "horizontal_overlap", "contact_on_top", "contact_below",
+)  # fmt: skip
+CAT_BLOCKS = ("hog", "color", "geometry")
+
+
+@dataclass(frozen=True)
+class FeatureParams:
+    """Settings of the feature extractor (``conf/features/default.yaml``)."""
+
+    hog_size: int = 32  # crops are resized to hog_size x hog_size
+    hog_cell: int = 8
+    hog_block: int = 16
+    hog_bins: int = 9
+    color_bins: int = 4  # per channel, so color_bins**3 histogram bins
+
+
+@dataclass
+class SceneFeatures:
+    """All features of one scene.
+
+    ``cat``: ``[E, D_cat]`` float32, the blocks of ``cat_blocks`` side by side; ``rel``: ``[E, E, D_rel]``
+    float32 (the diagonal is zero); ``boxes``: ``[E, 4]`` (x, y, w, h) in pixels.
+    """
+
+    cat: torch.Tensor
+    rel: torch.Tensor
+    boxes: torch.Tensor
+    image_size: tuple[int, int]  # width, height
+    cat_blocks: dict[str, slice] = field(default_factory=dict)
+
+    @property
+    def num_segments(self) -> int:
+        return int(self.cat.shape[0])
+
+    def block(self, name: str) -> torch.Tensor:
+        return self.cat[:, self.cat_blocks[name]]
+
+
+def _hog_descriptor(p: FeatureParams) -> cv2.HOGDescriptor:
+    s = p.hog_size
+    return cv2.HOGDescriptor((s, s), (p.hog_block, p.hog_block), (p.hog_cell, p.hog_cell), (p.hog_cell, p.hog_cell), p.hog_bins)
+
+
+def _hog(gray: np.ndarray, seg: Segment, hog: cv2.HOGDescriptor, p: FeatureParams) -> np.ndarray:
+    x, y, w, h = seg.box
+    crop = gray[y : y + h, x : x + w].astype(np.float32)
+    if seg.mask is not None:
+        m = seg.mask[y : y + h, x : x + w]
+        crop = np.where(m, crop, 128.0)
+    crop = cv2.resize(crop, (p.hog_size, p.hog_size), interpolation=cv2.INTER_AREA).astype(np.uint8)
+    v = hog.compute(crop).reshape(-1)
+    return v / (np.linalg.norm(v) + 1e-6)
+
+
+def _color_hist(rgb: np.ndarray, seg: Segment, bins: int) -> np.ndarray:
+    x, y, w, h = seg.box
+    pix = rgb[y : y + h, x : x + w]
+    if seg.mask is not None:
+        pix = pix[seg.mask[y : y + h, x : x + w]]
+    pix = pix.reshape(-1, 3).astype(np.int64) * bins // 256
+    idx = (pix[:, 0] * bins + pix[:, 1]) * bins + pix[:, 2]
+    hist = np.bincount(idx, minlength=bins**3).astype(np.float64)
+    return hist / max(hist.sum(), 1.0)
+
+
+def _geometry(boxes: np.ndarray, areas: np.ndarray, width: int, height: int) -> np.ndarray:
+    x, y, w, h = boxes.T
+    out = np.stack(
+        [
+            w * h / (width * height),
+            w / width,
+            h / height,
+            (x + w / 2) / width,
+            (y + h / 2) / height,
+            x / width,
+            y / height,
+            (x + w) / width,
+            (y + h) / height,
+            np.log(w / np.maximum(h, 1)),
+            areas / np.maximum(w * h, 1),
+            w * h / max((w * h).max(), 1),
+            h / max(h.max(), 1),
+            w / max(w.max(), 1),
+        ],
+        axis=1,
+    )
+    return out
+
+
+def _pairs(boxes: np.ndarray, width: int, height: int) -> np.ndarray:
+    """``[E, E, len(REL_NAMES)]`` spatial features of (first=row, second=column)."""
+    x, y, w, h = (boxes[:, i].astype(np.float64) for i in range(4))
+    x1, y1 = x + w, y + h
+    cx, cy = x + w / 2, y + h / 2
+    a = lambda v: v[:, None]  # noqa: E731  (first of the pair)
+    b = lambda v: v[None, :]  # noqa: E731  (second of the pair)
+    ix = np.clip(np.minimum(a(x1), b(x1)) - np.maximum(a(x), b(x)), 0, None)
+    iy = np.clip(np.minimum(a(y1), b(y1)) - np.maximum(a(y), b(y)), 0, None)
+    inter = ix * iy
+    area = w * h
+    hov = ix / np.maximum(np.minimum(a(w), b(w)), 1)
+    gap_on = (a(y1) - b(y)) / b(h)  # bottom of first vs top of second, in heights of the second
+    gap_below = (b(y1) - a(y)) / a(h)
+    feats = [
+        inter / a(area),
+        inter / b(area),
+        (a(cx) - b(cx)) / b(w),
+        (a(cy) - b(cy)) / b(h),
+        (a(cx) - b(cx)) / width,
+        (a(cy) - b(cy)) / height,
+        (a(x) - b(x1)) / b(w),
+        (a(x1) - b(x)) / b(w),
+        (a(y) - b(y1)) / b(h),
+        (a(y1) - b(y)) / b(h),
+        (a(y1) - b(y1)) / b(h),
+        np.hypot(a(cx) - b(cx), a(cy) - b(cy)) / np.hypot(width, height),
+        np.log(a(area) / b(area)),
+        hov,
+        hov * np.exp(-((gap_on - 0.15) ** 2) / (2 * 0.15**2)),
+        hov * np.exp(-((gap_below - 0.15) ** 2) / (2 * 0.15**2)),
+    ]
+    out = np.stack(feats, axis=2)
+    idx = np.arange(len(boxes))
+    out[idx, idx] = 0.0
+    return out
+
+
+def scene_features(image_bgr: np.ndarray, segments: list[Segment], params: FeatureParams | None = None) -> SceneFeatures:
+    """Compute every category and relation feature of a scene's segments in one call."""
+    p = params or FeatureParams()
+    height, width = image_bgr.shape[:2]
+    gray = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2GRAY)
+    rgb = image_bgr[:, :, ::-1]
+    hog = _hog_descriptor(p)
+    boxes = np.array([s.box for s in segments], dtype=np.float64).reshape(-1, 4)
+    areas = np.array([s.area for s in segments], dtype=np.float64)
+    hogs = np.stack([_hog(gray, s, hog, p) for s in segments]) if segments else np.zeros((0, hog.getDescriptorSize()))
+    colors = np.stack([_color_hist(rgb, s, p.color_bins) for s in segments]) if segments else np.zeros((0, p.color_bins**3))
+    geom = _geometry(boxes, areas, width, height) if segments else np.zeros((0, len(GEOMETRY_NAMES)))
+    blocks = {"hog": hogs, "color": colors, "geometry": geom}
+    slices, start = {}, 0
+    for name in CAT_BLOCKS:
+        slices[name] = slice(start, start + blocks[name].shape[1])
+        start += blocks[name].shape[1]
+    cat = np.concatenate([blocks[n] for n in CAT_BLOCKS], axis=1)
+    rel = _pairs(boxes, width, height) if segments else np.zeros((0, 0, len(REL_NAMES)))
+    return SceneFeatures(
+        cat=torch.tensor(cat, dtype=torch.float32),
+        rel=torch.tensor(rel, dtype=torch.float32),
+        boxes=torch.tensor(boxes, dtype=torch.float32),
+        image_size=(width, height),
+        cat_blocks=slices,
+    )
