@@ -1,0 +1,1 @@
+"""Checks against the annotation: segmentation quality, the oracle language checks, reports."""

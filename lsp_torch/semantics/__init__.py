@@ -1,0 +1,1 @@
+"""The language side: lambda terms, CCG parsing, lexicon induction, evaluation graphs. Knows no pixels."""

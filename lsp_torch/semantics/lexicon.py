@@ -1,0 +1,249 @@
+"""Lexicon induction (section VII-A of the seed paper, after Krishnamurthy and Kollar 2013).
+
+From POS tags and lemmas alone, with nothing written per corpus:
+
+- a category predicate (named after the lemma) for every noun and adjective, a relation predicate (lemma +
+  ``-rel``) for every noun, preposition and verb; adverbs, which the tagger gives to typos such as "infront",
+  get both;
+- entries whose syntactic types follow the POS tag (below);
+- forms of "to be" get identity entries ("there is a mug on the table", "this is X", "the ball is on the cube");
+- determiners get ``N/N : λf.f`` (LSP); for LSP+det, "the" and "a"/"an" get the presupposition entries of
+  section V instead, and such determiners cannot be skipped (skipping would throw the presupposition away).
+
+=========  =====================================================================================
+POS        entries
+=========  =====================================================================================
+NOUN       ``N : λx.w(x)``, ``N/N : λf.λx.w(x) ∧ f(x)``, ``N\\N : λf.λx.f(x) ∧ w(x)``, relation
+ADJ        ``N/N : λf.λx.w(x) ∧ f(x)``, ``N : λx.w(x)``
+ADV        ``N/N``, ``N\\N`` (as for nouns), relation
+ADP, VERB  relation ``(N\\N)/N : λf.λg.λx.∃y.g(x) ∧ w-rel(x,y) ∧ f(y)``
+ADP        also the identities of complex prepositions (below)
+VERB       also ``(N\\N)/(N\\N) : λm.m`` ("sitting on the cube", "located in front of")
+be         ``N/N : λf.f``, ``(N\\N)/(N\\N) : λr.r``
+DET        ``N/N : λf.f``; LSP+det: the ``λf.λx.the{x|f(x)}``, a ``λf.λx.a{x|f(x)}``;
+           also the identities of complex prepositions
+=========  =====================================================================================
+
+Complex prepositions ("in front of", "on top of", "to the right of", "on the left") put a relation noun between
+function words. Prepositions and determiners therefore also get identity entries that let them wrap a relation
+or a modifier without adding meaning: ``((N\\N)/N)/((N\\N)/N) : λr.r`` ("in" before "front", "the" before
+"right"), ``(N\\N)/(N\\N) : λm.m`` ("on the" before "right") and, for prepositions, ``N/N : λf.f`` ("of" before
+the landmark). Which reading is right is the parse model's to learn; the word-skipping alternative stays.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+
+from lsp_torch.semantics.ccg import Category, parse_category
+from lsp_torch.semantics.logic import And, App, Exists, Lam, Pred, Presup, Term
+from lsp_torch.semantics.notation import from_string
+from lsp_torch.semantics.tokens import Token, tokenize_many
+
+__all__ = ["LexEntry", "Lexicon", "induce_lexicon", "predicates_of", "DETERMINER_MODES", "RELATION_SUFFIX"]
+
+DETERMINER_MODES = ("lsp", "lsp_det")
+RELATION_SUFFIX = "-rel"
+NOUN_TAGS = ("NOUN", "PROPN")
+RELATION_TAGS = ("ADP", "VERB")
+PRESUPPOSING = {"the": "the", "a": "a", "an": "a"}
+_REL = "<e,t>,<<e,t>,<e,t>>"
+FUNCTION_WORD_IDENTITIES = (
+    ("((N\\N)/N)/((N\\N)/N)", f"λr:<{_REL}>.r"),
+    ("(N\\N)/(N\\N)", "λm:<<e,t>,<e,t>>.m"),
+)
+
+
+@dataclass(frozen=True)
+class LexEntry:
+    """``word := category : meaning``."""
+
+    word: str
+    category: Category
+    term: Term
+    source: str  # what made it: a POS tag, "be" or "det"
+
+    @property
+    def id(self) -> str:
+        return f"{self.word} := {self.category} : {self.term}"
+
+
+def _cat_entries(w: str, modifiers: Sequence[str]) -> list[tuple[str, str]]:
+    templates = {
+        "N": f"λx.{w}(x)",
+        "N/N": f"λf.λx.{w}(x) ∧ f(x)",
+        "N\\N": f"λf.λx.f(x) ∧ {w}(x)",
+    }
+    return [(c, templates[c]) for c in modifiers]
+
+
+def _rel_entry(w: str) -> tuple[str, str]:
+    return ("(N\\N)/N", f"λf.λg.λx.∃y.g(x) ∧ {w}{RELATION_SUFFIX}(x,y) ∧ f(y)")
+
+
+@dataclass
+class Lexicon:
+    """Entries by surface word (lemma as fallback) and the predicate vocabulary they use."""
+
+    mode: str = "lsp"
+    entries: dict[str, list[LexEntry]] = field(default_factory=dict)
+    by_lemma: dict[str, list[LexEntry]] = field(default_factory=dict)
+    categories: set[str] = field(default_factory=set)
+    relations: set[str] = field(default_factory=set)
+    unskippable: set[str] = field(default_factory=set)
+
+    def __len__(self) -> int:
+        return sum(len(v) for v in self.entries.values())
+
+    def lookup(self, token: Token) -> list[LexEntry]:
+        got = self.entries.get(token.text.lower())
+        if got:
+            return got
+        return self.by_lemma.get(token.lemma, [])
+
+    def skippable(self, token: Token) -> bool:
+        return token.text.lower() not in self.unskippable
+
+    def add(self, word: str, lemma: str, category: str, term: str, source: str) -> None:
+        entry = LexEntry(word, parse_category(category), from_string(term), source)
+        for table, key in ((self.entries, word), (self.by_lemma, lemma)):
+            bucket = table.setdefault(key, [])
+            if all(e.id != entry.id for e in bucket):
+                bucket.append(entry)
+
+    def add_token(self, tok: Token) -> None:
+        """Entries for one tagged token, growing the predicate set as needed."""
+        word, lemma, pos = tok.text.lower(), tok.lemma, tok.pos
+        if lemma == "be":
+            self.add(word, lemma, "N/N", "λf.f", "be")
+            self.add(word, lemma, "(N\\N)/(N\\N)", "λr:<<e,t>,<e,t>>.r", "be")
+            return
+        if pos == "DET":
+            kind = PRESUPPOSING.get(word)
+            if self.mode == "lsp_det" and kind is not None:
+                self.add(word, lemma, "N/N", f"λf.λx.{kind}{{x|f(x)}}", "det")
+                self.unskippable.add(word)
+            else:
+                self.add(word, lemma, "N/N", "λf.f", "det")
+            for cat, term in FUNCTION_WORD_IDENTITIES:
+                self.add(word, lemma, cat, term, "det")
+            return
+        if pos == "VERB":  # "sitting on", "located in front of": a copula-like verb before a modifier
+            self.add(word, lemma, *FUNCTION_WORD_IDENTITIES[1], pos)
+        if pos == "ADP":
+            self.add(word, lemma, "N/N", "λf.f", pos)
+            for cat, term in FUNCTION_WORD_IDENTITIES:
+                self.add(word, lemma, cat, term, pos)
+        if not _is_predicate_name(lemma):
+            return
+        cat_modes: list[str] = []
+        relation = False
+        if pos in NOUN_TAGS:
+            cat_modes, relation = ["N", "N/N", "N\\N"], True
+        elif pos == "ADJ":
+            cat_modes = ["N/N", "N"]
+        elif pos == "ADV":
+            cat_modes, relation = ["N/N", "N\\N"], True
+        elif pos in RELATION_TAGS:
+            relation = True
+        for cat, term in _cat_entries(lemma, cat_modes):
+            self.add(word, lemma, cat, term, pos)
+        if cat_modes:
+            self.categories.add(lemma)
+        if relation:
+            cat, term = _rel_entry(lemma)
+            self.add(word, lemma, cat, term, pos)
+            self.relations.add(lemma + RELATION_SUFFIX)
+
+    def predicate_words(self) -> tuple[dict[str, set[str]], dict[str, set[str]]]:
+        """For each category and relation predicate, the words (surface forms and lemmas) that invoke it."""
+        cats: dict[str, set[str]] = {}
+        rels: dict[str, set[str]] = {}
+        for table in (self.entries, self.by_lemma):
+            for key, es in table.items():
+                for e in es:
+                    for pred in predicates_of(e.term):
+                        target = rels if pred.arity == 2 else cats
+                        target.setdefault(pred.name, set()).update({key, e.word})
+        return cats, rels
+
+    def stats(self) -> dict[str, int]:
+        return {"entries": len(self), "categories": len(self.categories), "relations": len(self.relations)}
+
+    def to_json(self) -> str:
+        """The lexicon as JSON (entries in the paper's notation), for checkpoints."""
+        rows = [
+            {"word": w, "category": str(e.category), "term": str(e.term), "source": e.source}
+            for w, es in sorted(self.entries.items())
+            for e in es
+        ]
+        lemmas = {w: sorted({str(e.term) for e in es}) for w, es in sorted(self.by_lemma.items())}
+        return json.dumps(
+            {"mode": self.mode, "entries": rows, "lemmas": list(lemmas), "unskippable": sorted(self.unskippable),
+             "categories": sorted(self.categories), "relations": sorted(self.relations),
+             "by_lemma": [{"lemma": lem, "word": e.word, "category": str(e.category), "term": str(e.term),
+                           "source": e.source} for lem, es in sorted(self.by_lemma.items()) for e in es]},
+            ensure_ascii=False, indent=1,
+        )  # fmt: skip
+
+    @classmethod
+    def from_json(cls, text: str) -> Lexicon:
+        data = json.loads(text)
+        lex = cls(mode=data["mode"])
+        for row in data["entries"]:
+            entry = LexEntry(row["word"], parse_category(row["category"]), from_string(row["term"]), row["source"])
+            lex.entries.setdefault(row["word"], []).append(entry)
+        for row in data["by_lemma"]:
+            entry = LexEntry(row["word"], parse_category(row["category"]), from_string(row["term"]), row["source"])
+            lex.by_lemma.setdefault(row["lemma"], []).append(entry)
+        lex.categories = set(data["categories"])
+        lex.relations = set(data["relations"])
+        lex.unskippable = set(data["unskippable"])
+        return lex
+
+
+def predicates_of(term: Term) -> set[Pred]:
+    """The predicate constants a term uses."""
+    if isinstance(term, Pred):
+        return {term}
+    if isinstance(term, App):
+        return predicates_of(term.fn) | predicates_of(term.arg)
+    if isinstance(term, (Lam, Exists, Presup)):
+        return predicates_of(term.body)
+    if isinstance(term, And):
+        return set().union(*(predicates_of(p) for p in term.parts))
+    return set()
+
+
+def _is_predicate_name(lemma: str) -> bool:
+    return bool(lemma) and lemma[0].isalpha() and all(c.isalnum() or c in "-_" for c in lemma)
+
+
+def induce_lexicon(texts: Iterable[str], mode: str = "lsp", min_tag_share: float = 0.2) -> Lexicon:
+    """Induce a lexicon from training utterances.
+
+    A word gets entries for each POS tag it carries in at least ``min_tag_share`` of its occurrences, so that
+    occasional tagger slips ("green" as a proper noun) do not add readings the word never has.
+    """
+    if mode not in DETERMINER_MODES:
+        raise ValueError(f"determiner mode must be one of {DETERMINER_MODES}, got {mode!r}")
+    if not 0.0 <= min_tag_share <= 1.0:
+        raise ValueError(f"min_tag_share must be in [0, 1], got {min_tag_share}")
+    seen: dict[str, Counter[Token]] = {}
+    for toks in tokenize_many(texts):
+        for tok in toks:
+            seen.setdefault(tok.text.lower(), Counter())[tok] += 1
+    lex = Lexicon(mode=mode)
+    for word in sorted(seen):
+        counts = seen[word]
+        total = sum(counts.values())
+        tags: Counter[str] = Counter()
+        for tok, c in counts.items():
+            tags[tok.pos] += c
+        for tok in sorted(counts, key=lambda t: (-counts[t], t.pos, t.lemma)):
+            if tags[tok.pos] / total >= min_tag_share or tags[tok.pos] == max(tags.values()):
+                lex.add_token(tok)
+    return lex
