@@ -67,7 +67,9 @@ class SceneFeatures:
 
 def _hog_descriptor(p: FeatureParams) -> cv2.HOGDescriptor:
     s = p.hog_size
-    return cv2.HOGDescriptor((s, s), (p.hog_block, p.hog_block), (p.hog_cell, p.hog_cell), (p.hog_cell, p.hog_cell), p.hog_bins)
+    return cv2.HOGDescriptor(
+        (s, s), (p.hog_block, p.hog_block), (p.hog_cell, p.hog_cell), (p.hog_cell, p.hog_cell), p.hog_bins
+    )
 
 
 def _hog(gray: np.ndarray, seg: Segment, hog: cv2.HOGDescriptor, p: FeatureParams) -> np.ndarray:
@@ -154,7 +156,9 @@ def _pairs(boxes: np.ndarray, width: int, height: int) -> np.ndarray:
     return out
 
 
-def scene_features(image_bgr: np.ndarray, segments: list[Segment], params: FeatureParams | None = None) -> SceneFeatures:
+def scene_features(
+    image_bgr: np.ndarray, segments: list[Segment], params: FeatureParams | None = None
+) -> SceneFeatures:
     """Compute every category and relation feature of a scene's segments in one call."""
     p = params or FeatureParams()
     height, width = image_bgr.shape[:2]
@@ -164,7 +168,9 @@ def scene_features(image_bgr: np.ndarray, segments: list[Segment], params: Featu
     boxes = np.array([s.box for s in segments], dtype=np.float64).reshape(-1, 4)
     areas = np.array([s.area for s in segments], dtype=np.float64)
     hogs = np.stack([_hog(gray, s, hog, p) for s in segments]) if segments else np.zeros((0, hog.getDescriptorSize()))
-    colors = np.stack([_color_hist(rgb, s, p.color_bins) for s in segments]) if segments else np.zeros((0, p.color_bins**3))
+    colors = (
+        np.stack([_color_hist(rgb, s, p.color_bins) for s in segments]) if segments else np.zeros((0, p.color_bins**3))
+    )
     geom = _geometry(boxes, areas, width, height) if segments else np.zeros((0, len(GEOMETRY_NAMES)))
     blocks = {"hog": hogs, "color": colors, "geometry": geom}
     slices, start = {}, 0

@@ -8,8 +8,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import tempfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -18,6 +16,7 @@ import numpy as np
 import torch
 
 from lsp_torch.data.corpus import CorpusError, Scene
+from lsp_torch.io import atomic_torch_save
 from lsp_torch.perception.boxes import box_containing, match_boxes
 from lsp_torch.perception.features import FeatureParams, SceneFeatures, scene_features
 from lsp_torch.perception.segmentation import Segment, SegmentationParams, oracle_segments, segment_rgb
@@ -54,18 +53,6 @@ def read_image(path: Path) -> np.ndarray:
     if img is None:
         raise CorpusError(f"{path}: image cannot be read")
     return img
-
-
-def _atomic_save(obj: object, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    os.close(fd)
-    try:
-        torch.save(obj, tmp)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def _pack(seg: Segment) -> dict:
@@ -133,7 +120,7 @@ class Perceiver:
                 segments = segment_rgb(image, self.segmentation)
             feats = scene_features(image, segments, self.features)
             if path is not None:
-                _atomic_save({"segments": [_pack(s) for s in segments], "features": feats}, path)
+                atomic_torch_save({"segments": [_pack(s) for s in segments], "features": feats}, path)
         boxes = [s.box for s in segments]
         matched = match_boxes([o.bbox for o in scene.objects], boxes, self.match_iou)
         object_segment = {scene.objects[i].id: j for i, j in matched.items()}

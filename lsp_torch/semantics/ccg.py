@@ -10,7 +10,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 
-from lsp_torch.semantics.logic import ET, Fn, Lam, Term, Type, Var, fresh_name, free_vars, simplify
+from lsp_torch.semantics.logic import ET, Fn, Lam, Term, Type, Var, free_vars, fresh_name, simplify
 
 __all__ = ["Category", "Atomic", "Slash", "parse_category", "Rule", "RULES", "N", "semantic_type"]
 
@@ -142,9 +142,13 @@ RULES: dict[str, Rule] = {
     "forward_application": Rule("forward_application", _fa_cat, lambda lc, ls, rc, rs: simplify(ls(rs))),
     "backward_application": Rule("backward_application", _ba_cat, lambda lc, ls, rc, rs: simplify(rs(ls))),
     "forward_composition": Rule(
-        "forward_composition", _fc_cat, lambda lc, ls, rc, rs: _compose(ls, rs, semantic_type(rc.arg))  # type: ignore[attr-defined]
+        "forward_composition",
+        _fc_cat,
+        lambda lc, ls, rc, rs: _compose(ls, rs, semantic_type(rc.arg)),  # type: ignore[attr-defined]
     ),
     "backward_composition": Rule(
-        "backward_composition", _bc_cat, lambda lc, ls, rc, rs: _compose(rs, ls, semantic_type(lc.arg))  # type: ignore[attr-defined]
+        "backward_composition",
+        _bc_cat,
+        lambda lc, ls, rc, rs: _compose(rs, ls, semantic_type(lc.arg)),  # type: ignore[attr-defined]
     ),
 }

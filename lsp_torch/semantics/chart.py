@@ -1,11 +1,11 @@
 """A CKY chart parser over a CCG lexicon that returns the k best parses under a linear parse model.
 
 Each chart item carries its category and its meaning (beta-reduced as it is built), so duplicates are merged by
-meaning as the chart fills and each cell keeps the ``beam`` best items of each category. Any word may be skipped (except those the
-lexicon marks unskippable), at a cost given by the ``skip`` features; skipping is how multiword expressions
-("on top of") and words without entries find a parse. Parse features (``f_prs``'s φ_prs): the lexicon entries
-used, their kinds (``type:NOUN:N/N``: shared across words, so evidence about one noun informs all), the
-combinators applied, and the words skipped (in all, and by POS tag).
+meaning as the chart fills and each cell keeps the ``beam`` best items of each category. Any word may be
+skipped (except those the lexicon marks unskippable), at a cost given by the ``skip`` features; skipping is how
+multiword expressions ("on top of") and words without entries find a parse. Parse features (``f_prs``'s φ_prs):
+the lexicon entries used, their kinds (``type:NOUN:N/N``: shared across words, so evidence about one noun
+informs all), the combinators applied, and the words skipped (in all, and by POS tag).
 """
 
 from __future__ import annotations
@@ -111,8 +111,7 @@ class ChartParser:
             ]  # fmt: skip
             chart[(i, i + 1)] = self._prune(items)
         skip_cost = [
-            (w.get(SKIP, 0.0) + w.get(f"{SKIP}:{t.pos}", 0.0)) if self.lexicon.skippable(t) else None
-            for t in tokens
+            (w.get(SKIP, 0.0) + w.get(f"{SKIP}:{t.pos}", 0.0)) if self.lexicon.skippable(t) else None for t in tokens
         ]
         for length in range(2, n + 1):
             for i in range(0, n - length + 1):
@@ -164,7 +163,9 @@ class ChartParser:
                 item, term = left, left.term
             elif rule is None:
                 term = left.term
-                item = _Item(cat, term, score, "skip", children=(left,), skipped=tokens[skip_at], span=(skip_at, skip_at + 1))
+                item = _Item(
+                    cat, term, score, "skip", children=(left,), skipped=tokens[skip_at], span=(skip_at, skip_at + 1)
+                )
             else:
                 term = rule.meaning(left.category, left.term, right.category, right.term)
                 item = _Item(cat, term, score, rule.name, children=(left, right), span=span)
@@ -180,4 +181,6 @@ class ChartParser:
 
     def _prune(self, items: list[_Item]) -> list[_Item]:
         ranked = sorted(enumerate(items), key=lambda x: (-x[1].score, x[0]))
-        return self._fill([(it.score, n, it.category, None, it, None, -1) for n, it in ranked], (), (0, 0), lexical=True)
+        return self._fill(
+            [(it.score, n, it.category, None, it, None, -1) for n, it in ranked], (), (0, 0), lexical=True
+        )

@@ -267,7 +267,9 @@ def _relation_matrix(node: Node, kb: BoolKB) -> torch.Tensor:
     return m
 
 
-def evaluate(graph: EvalGraph, kb: BoolKB, reading: str = "literal", choice: dict[int, int] | None = None) -> Evaluation:
+def evaluate(
+    graph: EvalGraph, kb: BoolKB, reading: str = "literal", choice: dict[int, int] | None = None
+) -> Evaluation:
     """Evaluate bottom-up. ``choice`` fixes the element an ``a`` node picks (else it keeps its whole set)."""
     if reading not in READINGS:
         raise ValueError(f"reading must be one of {READINGS}, got {reading!r}")

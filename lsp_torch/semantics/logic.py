@@ -268,16 +268,16 @@ def _prenex_and(parts: list[Term]) -> Term:
     """``(∃y.φ) ∧ ψ`` as ``∃y.φ ∧ ψ`` (renaming y if ψ uses it), with conjunctions flattened."""
     binders: list[Var] = []
     flat: list[Term] = []
-    taken: set[str] = set().union(*(_all_names(p) for p in parts)) if parts else set()
-    for p in parts:
+    names = [_all_names(p) for p in parts]
+    for i, p in enumerate(parts):
+        others: set[str] = set().union(*(n for j, n in enumerate(names) if j != i))
         while isinstance(p, Exists):
             var, body = p.var, p.body
-            if var.name in taken or any(b.name == var.name for b in binders):
-                new = fresh_name(var.name, taken | _all_names(body) | {b.name for b in binders})
+            if var.name in others or any(b.name == var.name for b in binders):
+                new = fresh_name(var.name, others | _all_names(body) | {b.name for b in binders})
                 body = substitute(body, var.name, Var(new, var.type))
                 var = Var(new, var.type)
             binders.append(var)
-            taken = taken | {var.name}
             p = body
         flat.extend(p.parts if isinstance(p, And) else (p,))
     out: Term = flat[0] if len(flat) == 1 else And(tuple(flat))

@@ -11,7 +11,20 @@ from __future__ import annotations
 import re
 
 from lsp_torch.semantics.logic import (
-    E, ET, PRESUPPOSITION_KINDS, And, App, Exists, Fn, Lam, Pred, Presup, Term, Type, Var, atom_parts,
+    ET,
+    PRESUPPOSITION_KINDS,
+    And,
+    App,
+    E,
+    Exists,
+    Fn,
+    Lam,
+    Pred,
+    Presup,
+    Term,
+    Type,
+    Var,
+    atom_parts,
 )  # fmt: skip
 
 __all__ = ["to_string", "from_string", "NotationError", "default_type"]

@@ -1,0 +1,37 @@
+# make run   - set up the virtual environment (if needed) and run the main job on the default data
+# make test  - set up the virtual environment (if needed) and run the tests (all, slow ones included)
+# make test-fast - the tests without the slow end-to-end runs
+
+PYTHON ?= python3.11
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed-$(shell cksum pyproject.toml | cut -d' ' -f1)
+OUT ?= outputs
+
+.PHONY: setup run test test-fast lint clean
+
+$(STAMP): pyproject.toml
+	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "need $(PYTHON) (Python 3.11: the CPU torch wheel is for 3.11)"; exit 1; }
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test]'
+	rm -f $(VENV)/.installed-*
+	touch $(STAMP)
+
+setup: $(STAMP)
+
+run: setup
+	$(PY) evaluate.py task=perception data=gre3d3 report_path=$(OUT)/perception.json
+	$(PY) evaluate.py task=oracle data=gre3d3 report_path=$(OUT)/oracle.json
+
+test: setup
+	$(PY) -m pytest
+
+test-fast: setup
+	$(PY) -m pytest -m "not slow"
+
+lint: setup
+	$(PY) -m ruff check lsp_torch tests evaluate.py
+
+clean:
+	rm -rf $(VENV) .cache outputs

@@ -1,0 +1,7 @@
+# CCG chart parser and lexicon induction
+beam: 12            # items kept per chart cell and category
+k: 10               # parses returned per utterance
+rules: [forward_application, backward_application]
+min_tag_share: 0.2  # POS tags a word carries less often than this are treated as tagger slips
+init_weights:       # parse-model weights before learning
+  skip: -1.0

@@ -1,0 +1,50 @@
+"""The tasks of ``evaluate.py``, each a plain function ``cfg -> report`` (testable without Hydra's CLI)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from omegaconf import DictConfig, OmegaConf
+
+from lsp_torch.config import corpus_from_cfg, perceiver_from_cfg, resolve_path
+from lsp_torch.evaluation.gold import GoldLexicon
+from lsp_torch.evaluation.oracle import oracle_check
+from lsp_torch.evaluation.perception_report import perception_report
+
+__all__ = ["TASKS", "run_task"]
+
+
+def perception_task(cfg: DictConfig) -> dict:
+    corpus = corpus_from_cfg(cfg.data)
+    report = perception_report(corpus, perceiver_from_cfg(cfg)).as_report()
+    report["corpus"] = {"name": corpus.name, "examples": len(corpus), "skipped_rows": len(corpus.skipped)}
+    report["segmentation_mode"] = cfg.segmentation.mode
+    return report
+
+
+def oracle_task(cfg: DictConfig) -> dict:
+    corpus = corpus_from_cfg(cfg.data)
+    gold = GoldLexicon.load(resolve_path(cfg.data.gold_lexicon))
+    result = oracle_check(
+        corpus,
+        gold,
+        k=cfg.parser.k,
+        beam=cfg.parser.beam,
+        weights=OmegaConf.to_container(cfg.parser.init_weights),  # type: ignore[arg-type]
+        rules=tuple(cfg.parser.rules),
+        prune=cfg.task.prune,
+        min_tag_share=cfg.parser.min_tag_share,
+    )
+    report = result.as_report()
+    report["corpus"] = {"name": corpus.name, "examples": len(corpus), "skipped_rows": len(corpus.skipped)}
+    return report
+
+
+TASKS: dict[str, Callable[[DictConfig], dict]] = {"perception": perception_task, "oracle": oracle_task}
+
+
+def run_task(cfg: DictConfig) -> dict:
+    name = cfg.task.name
+    if name not in TASKS:
+        raise ValueError(f"unknown task {name!r}; known: {sorted(TASKS)}")
+    return TASKS[name](cfg)

@@ -1,0 +1,97 @@
+import itertools
+
+import pytest
+
+from lsp_torch.semantics.ccg import RULES, N, Slash, parse_category, semantic_type
+from lsp_torch.semantics.chart import ChartParser
+from lsp_torch.semantics.lexicon import Lexicon, induce_lexicon
+from lsp_torch.semantics.logic import normalize, simplify
+from lsp_torch.semantics.notation import from_string
+from lsp_torch.semantics.tokens import Token, tokenize
+
+
+def test_category_print_and_parse():
+    c = parse_category("(N\\N)/N")
+    assert c == Slash(Slash(N, False, N), True, N)
+    assert str(c) == "(N\\N)/N"
+    assert str(semantic_type(c)) == "<<e,t>,<<e,t>,<e,t>>>"
+    with pytest.raises(ValueError):
+        parse_category("(N/N")
+
+
+def test_application_and_composition():
+    adj = (parse_category("N/N"), from_string("λf.λx.red(x) ∧ f(x)"))
+    adj2 = (parse_category("N/N"), from_string("λf.λx.small(x) ∧ f(x)"))
+    noun = (N, from_string("λx.ball(x)"))
+    cat, term = RULES["forward_application"](*adj, *noun)
+    assert cat == N and term == from_string("λx.red(x) ∧ ball(x)")
+    cat, comp = RULES["forward_composition"](*adj2, *adj)
+    assert cat == parse_category("N/N")
+    assert simplify(comp(noun[1])) == from_string("λx.small(x) ∧ red(x) ∧ ball(x)")
+    assert RULES["backward_application"](*adj, *noun) is None
+
+
+def _fig2_lexicon() -> Lexicon:
+    lex = Lexicon(mode="lsp")
+    lex.add("orange", "orange", "N/N", "λf.λx.orange(x) ∧ f(x)", "ADJ")
+    lex.add("mug", "mug", "N", "λx.mug(x)", "NOUN")
+    lex.add("on", "on", "(N\\N)/N", "λf.λg.λx.∃y.g(x) ∧ on-rel(x,y) ∧ f(y)", "ADP")
+    lex.add("the", "the", "N/N", "λf.f", "det")
+    lex.add("table", "table", "N", "λx.table(x)", "NOUN")
+    return lex
+
+
+def test_derivation_of_figure_2b():
+    toks = [Token(w, w, "X") for w in "orange mug on the table".split()]
+    parses = ChartParser(_fig2_lexicon()).parse(toks, {"skip": -1.0}, k=5)
+    best = parses[0]
+    assert best.skipped == ()
+    assert str(best.term) == "λx.∃y.orange(x) ∧ mug(x) ∧ on-rel(x,y) ∧ table(y)"
+    assert best.feature_counts()["rule:forward_application"] >= 2
+
+
+def test_induced_lexicon_parses_figure_2b_from_text():
+    lex = induce_lexicon(["orange mug on the table"])
+    parses = ChartParser(lex).parse(tokenize("orange mug on the table"), {"skip": -1.0}, k=10)
+    assert from_string("λx.∃y.orange(x) ∧ mug(x) ∧ on-rel(x,y) ∧ table(y)") in {p.term for p in parses}
+
+
+def test_skipping_is_a_scored_feature():
+    lex = _fig2_lexicon()
+    toks = [Token(w, w, "X") for w in "orange xyzzy mug".split()]
+    parses = ChartParser(lex).parse(toks, {"skip": -1.0, "skip:X": -0.5}, k=3)
+    assert parses and parses[0].term == from_string("λx.orange(x) ∧ mug(x)")
+    assert parses[0].skipped == (1,)
+    assert parses[0].score == pytest.approx(-1.5)
+    assert parses[0].feature_counts()["skip"] == 1
+
+
+def _brute_force(lex: Lexicon, toks: list[Token]) -> set:
+    """Every meaning of category N over all bracketings and entry choices (no skipping)."""
+    rules = [RULES["forward_application"], RULES["backward_application"]]
+
+    def spans(i: int, j: int) -> set:
+        if j == i + 1:
+            return {(e.category, e.term) for e in lex.lookup(toks[i])}
+        out = set()
+        for m in range(i + 1, j):
+            for (lc, ls), (rc, rs) in itertools.product(spans(i, m), spans(m, j)):
+                for r in rules:
+                    got = r(lc, ls, rc, rs)
+                    if got is not None:
+                        out.add(got)
+        return out
+
+    return {normalize(t) for c, t in spans(0, len(toks)) if c == N}
+
+
+@pytest.mark.parametrize("text", ["small red ball", "ball on the cube", "red cube on the ball"])
+def test_chart_matches_brute_force_enumeration(text):
+    lex = induce_lexicon([text, "the big ball is on the red cube"])
+    toks = list(tokenize(text))
+    expected = _brute_force(lex, toks)
+    # A wide beam and a heavy skip penalty: every full parse must be found, and rank above any skipping parse.
+    parses = ChartParser(lex, beam=1000).parse(toks, {"skip": -100.0}, k=10000)
+    full = {normalize(p.term) for p in parses if not p.skipped}
+    assert full == expected
+    assert expected

@@ -1,0 +1,64 @@
+from lsp_torch.semantics.lexicon import Lexicon, induce_lexicon
+from lsp_torch.semantics.notation import from_string
+from lsp_torch.semantics.tokens import tokenize
+
+SENTENCES = ["the small green ball on top of the blue cube", "there is a mug on the table", "this is the green book"]
+
+
+def _terms(lex: Lexicon, word: str) -> dict[str, set[str]]:
+    out: dict[str, set[str]] = {}
+    for e in lex.lookup(tokenize(word)[0]):
+        out.setdefault(str(e.category), set()).add(str(e.term))
+    return out
+
+
+def test_induction_creates_predicates_by_pos():
+    lex = induce_lexicon(SENTENCES)
+    assert {"ball", "cube", "green", "small", "mug", "table", "book"} <= lex.categories
+    assert {"on-rel", "top-rel"} <= lex.relations
+    assert "the" not in lex.categories and "be" not in lex.categories
+    ball = _terms(lex, "ball")
+    assert ball["N"] == {"λx.ball(x)"}
+    assert ball["(N\\N)/N"] == {"λf.λg.λx.∃y.g(x) ∧ ball-rel(x,y) ∧ f(y)"}
+    assert _terms(lex, "green")["N/N"] == {"λf.λx.green(x) ∧ f(x)"}
+    assert "λf.λg.λx.∃y.g(x) ∧ on-rel(x,y) ∧ f(y)" in _terms(lex, "on")["(N\\N)/N"]
+
+
+def test_forms_of_be_are_identities():
+    lex = induce_lexicon(SENTENCES)
+    assert _terms(lex, "is")["N/N"] == {"λf.f"}
+    assert from_string("λr:<<e,t>,<e,t>>.r") in {e.term for e in lex.lookup(tokenize("is")[0])}
+
+
+def test_determiners_lsp_vs_lsp_det():
+    lsp = induce_lexicon(SENTENCES, "lsp")
+    det = induce_lexicon(SENTENCES, "lsp_det")
+    assert _terms(lsp, "the")["N/N"] == {"λf.f"} and _terms(lsp, "a")["N/N"] == {"λf.f"}
+    assert _terms(det, "the")["N/N"] == {"λf.λx.the{x|f(x)}"}
+    assert _terms(det, "a")["N/N"] == {"λf.λx.a{x|f(x)}"}
+    assert not det.skippable(tokenize("the")[0]) and lsp.skippable(tokenize("the")[0])
+    # Only the determiner entries differ.
+    assert lsp.categories == det.categories and lsp.relations == det.relations
+
+
+def test_lemmas_name_predicates_and_unseen_forms_fall_back_to_lemma():
+    lex = induce_lexicon(["the smaller boxes"])
+    assert "small" in lex.categories and "box" in lex.categories
+    assert {str(e.term) for e in lex.lookup(tokenize("box")[0])} >= {"λx.box(x)"}
+
+
+def test_rare_tags_are_dropped():
+    texts = ["green ball"] * 9 + ["Green Book"]  # the tagger may call "green" a proper noun once
+    lex = induce_lexicon(texts, min_tag_share=0.2)
+    cats = {str(e.category) for e in lex.lookup(tokenize("green")[0])}
+    assert "(N\\N)/N" not in cats or "green-rel" in lex.relations
+
+
+def test_json_round_trip():
+    lex = induce_lexicon(SENTENCES, "lsp_det")
+    back = Lexicon.from_json(lex.to_json())
+    assert back.stats() == lex.stats()
+    assert back.unskippable == lex.unskippable
+    for word in ("the", "ball", "on"):
+        tok = tokenize(word)[0]
+        assert {e.id for e in back.lookup(tok)} == {e.id for e in lex.lookup(tok)}

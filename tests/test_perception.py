@@ -1,0 +1,73 @@
+import cv2
+import numpy as np
+import pytest
+
+from lsp_torch.perception.boxes import box_containing, iou, match_boxes
+from lsp_torch.perception.features import CAT_BLOCKS, REL_NAMES, scene_features
+from lsp_torch.perception.scene import Perceiver
+from lsp_torch.perception.segmentation import Segment, filter_boxes, segment_rgb
+
+
+@pytest.mark.parametrize("scene_id", ["14", "9", "2"])  # same-coloured cubes touching; a stack; an occluded cube
+def test_segmentation_of_gre3d3_image_matches_annotation(gre3d3, scene_id):
+    scene = gre3d3.scenes[scene_id]
+    segs = segment_rgb(cv2.imread(str(scene.clean_image)))
+    gt = [o.bbox for o in scene.objects]
+    matched = match_boxes(gt, [s.box for s in segs], 0.5)
+    assert len(segs) == len(gt) and len(matched) == len(gt)
+    assert min(iou(gt[i], segs[j].box) for i, j in matched.items()) > 0.8
+
+
+def test_filters_drop_thin_boxes_and_specks():
+    m = np.zeros((50, 200), bool)
+    thin = Segment((0, 0, 110, 10), m)  # 1:11
+    ok = Segment((0, 0, 90, 10), None)
+    speck = Segment((0, 0, 5, 5), None)
+    assert filter_boxes([thin, ok, speck], min_area=50, max_aspect=10) == [ok]
+
+
+def test_pointing_picks_box_holding_tip_else_nearest():
+    boxes = [(0, 0, 10, 10), (20, 0, 10, 10), (2, 2, 4, 4)]
+    assert box_containing((3, 3), boxes) == 2  # the smaller of two boxes holding it
+    assert box_containing((15, 5), boxes) in (0, 1)
+    assert box_containing((29, 30), boxes) == 1
+
+
+def test_scene_features_shapes_and_blocks(gre3d3):
+    scene = gre3d3.scenes["1"]
+    img = cv2.imread(str(scene.clean_image))
+    segs = segment_rgb(img)
+    f = scene_features(img, segs)
+    assert f.cat.shape[0] == 3 and f.rel.shape == (3, 3, len(REL_NAMES))
+    assert set(f.cat_blocks) == set(CAT_BLOCKS)
+    hist = f.block("color")
+    assert torch_allclose(hist.sum(1), 1.0)
+    assert float(f.rel[0, 0].abs().sum()) == 0.0
+    # The ball (o1) sits on the right cube (o2): contact-on-top holds that way round, not the other.
+    matched = match_boxes([o.bbox for o in scene.objects], [s.box for s in segs])
+    ball, cube = matched[1], matched[2]
+    k = REL_NAMES.index("contact_on_top")
+    assert f.rel[ball, cube, k] > 0.5
+    assert f.rel[ball, cube, k] > f.rel[cube, ball, k]
+
+
+def torch_allclose(t, v):  # type: ignore[no-untyped-def]
+    return bool(((t - v).abs() < 1e-5).all())
+
+
+def test_perceiver_cache_round_trip(gre3d3, tmp_path):
+    scene = gre3d3.scenes["3"]
+    a = Perceiver(cache_dir=tmp_path)(scene)
+    assert list((tmp_path / "perception").glob("*.pt"))
+    b = Perceiver(cache_dir=tmp_path)(scene)
+    assert [s.box for s in a.segments] == [s.box for s in b.segments]
+    assert (a.features.cat == b.features.cat).all()
+    assert all((x.mask == y.mask).all() for x, y in zip(a.segments, b.segments, strict=True))
+    assert a.pointed == a.segment_of(scene.target)
+
+
+def test_oracle_mode_uses_annotated_boxes(gre3d3):
+    scene = gre3d3.scenes["5"]
+    p = Perceiver(mode="oracle")(scene)
+    assert [s.box for s in p.segments] == [o.bbox for o in scene.objects]
+    assert p.object_segment == {o.id: i for i, o in enumerate(scene.objects)}
