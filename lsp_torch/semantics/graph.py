@@ -7,8 +7,9 @@ Deterministic evaluation on a boolean knowledge base is a few tensor operations 
 denotation, the grounding of each noun phrase's variable and whether each presupposition holds.
 
 Readings of ``the`` (a setting, see the training issue): ``literal`` (the marked set has exactly one element,
-the paper's reading) and ``relational`` (under an existential, each referent is related to exactly one
-element of the marked set: "the ball on the cube" when there are two cubes).
+the paper's reading) and ``relational`` (under an existential, every referent is related to exactly one
+element of the marked set: "the ball on the cube" when there are two cubes). The ILP (``inference.ilp``)
+states the same conditions as constraints.
 """
 
 from __future__ import annotations
@@ -278,6 +279,7 @@ def evaluate(
     checks: list[PresuppositionCheck] = []
     mats: dict[int, torch.Tensor] = {}
     relational_marks = set()
+    relational_ok: dict[int, bool] = {}
     if reading == "relational":
         for n in graph.nodes:
             if n.op == "exists" and graph.nodes[n.children[0]].mark == "the":
@@ -295,7 +297,9 @@ def evaluate(
             mats[i] = _relation_matrix(n, kb)
             c = n.children[0]
             related = (mats[i] & values[c][None, :]).sum(dim=1)
-            v = related == 1 if c in relational_marks else related > 0
+            v = related > 0
+            if c in relational_marks:
+                relational_ok[c] = bool((related[v] == 1).all())
         else:
             raise ValueError(f"unknown node op {n.op!r}")
         if n.mark == "the" and i not in relational_marks:
@@ -309,10 +313,8 @@ def evaluate(
                 pick[choice[i]] = True
                 v = v & pick
         values.append(v)
-    if relational_marks:
-        size = int(values[graph.root].sum())
-        for m in sorted(relational_marks):
-            checks.append(PresuppositionCheck(m, "the", size >= 1, int(values[m].sum())))
+    for m in sorted(relational_marks):
+        checks.append(PresuppositionCheck(m, "the", relational_ok.get(m, True), int(values[m].sum())))
     return Evaluation(graph, values, tuple(checks), mats)
 
 

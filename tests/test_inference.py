@@ -1,0 +1,108 @@
+"""LP vs MILP vs brute-force enumeration of knowledge bases, on small random problems (infeasible ones too)."""
+
+import itertools
+
+import numpy as np
+import pytest
+import torch
+
+from lsp_torch.inference import build_structure, make_solver
+from lsp_torch.inference.ilp import ProblemKind
+from lsp_torch.semantics.graph import BoolKB, compile_graph, evaluate_choices
+from lsp_torch.semantics.notation import from_string
+
+STATEMENTS = [
+    "λx.∃y.orange(x) ∧ mug(x) ∧ on-rel(x,y) ∧ the{y|table(y)}",
+    "λx.the{x|ball(x)}",
+    "λx.∃y.ball(x) ∧ on-rel(x,y) ∧ the{y|cube(y)}",
+    "λx.a{x|mug(x)}",
+    "λx.∃y.mug(x) ∧ on-rel(x,y) ∧ left-rel(x,y) ∧ a{y|cube(y)}",
+    "λx.∃y.∃z.ball(x) ∧ on-rel(x,y) ∧ cube(y) ∧ on-rel(y,z) ∧ the{z|ball(z)}",
+]
+
+
+def brute_force(graph, E, cats, rels, cs, rs, kind, gold, reading):  # type: ignore[no-untyped-def]
+    """The ILP optimum by enumerating every knowledge base over the mentioned predicates."""
+    pairs = [(a, b) for a in range(E) for b in range(E) if a != b]
+    nc, nr = len(cats) * E, len(rels) * len(pairs)
+    best = -np.inf
+    for bits in itertools.product([0, 1], repeat=nc + nr):
+        kb = BoolKB(E)
+        score = 0.0
+        for i, c in enumerate(cats):
+            v = bits[i * E : (i + 1) * E]
+            kb.categories[c] = torch.tensor(v, dtype=torch.bool)
+            score += float(np.dot(cs[i], v))
+        for j, r in enumerate(rels):
+            m = torch.zeros(E, E, dtype=torch.bool)
+            for k, (a, b) in enumerate(pairs):
+                if bits[nc + j * len(pairs) + k]:
+                    m[a, b] = True
+                    score += rs[j][a][b]
+            kb.relations[r] = m
+        for ev in evaluate_choices(graph, kb, reading):
+            if not ev.presuppositions_hold:
+                continue
+            den = ev.denotation.numpy()
+            if kind == "gold" and not (den == gold).all():
+                continue
+            best = max(best, score + (float((den != gold).sum()) if kind == "loss" else 0.0))
+    return best
+
+
+@pytest.mark.parametrize("text", STATEMENTS)
+@pytest.mark.parametrize("reading", ["literal", "relational"])
+def test_lp_milp_and_enumeration_agree(text, reading):
+    rng = np.random.default_rng(abs(hash((text, reading))) % 2**32)
+    graph = compile_graph(from_string(text))
+    E = 2 if len(graph.relations) > 1 or len(graph.categories) > 2 else 3
+    solvers = {name: make_solver(name) for name in ("lp", "highs", "milp", "cvxpy")}
+    for kind in ProblemKind:
+        s, cats, rels = build_structure(graph, E, kind, reading)
+        for _ in range(3):
+            cs, rs = rng.normal(size=(len(cats), E)), rng.normal(size=(len(rels), E, E))
+            gold = np.zeros(E, dtype=bool)
+            gold[rng.integers(E)] = True
+            if rng.random() < 0.3:
+                gold[:] = True  # often infeasible under "the": every segment cannot be the one referent
+            expected = brute_force(graph, E, cats, rels, cs, rs, kind.value, gold, reading)
+            for name, solver in solvers.items():
+                sol = solver.solve(s, cs, rs, gold)
+                if np.isinf(expected):
+                    assert not sol.feasible, (name, kind)
+                else:
+                    assert sol.feasible and sol.objective == pytest.approx(expected, abs=1e-5), (name, kind)
+
+
+def test_gold_constrained_root_is_gold_and_loss_augmented_dominates():
+    rng = np.random.default_rng(0)
+    graph = compile_graph(from_string(STATEMENTS[0]))
+    gold = np.array([True, False, False])
+    g, cats, rels = build_structure(graph, 3, "gold")
+    loss, _, _ = build_structure(graph, 3, "loss")
+    solver = make_solver("lp")
+    for _ in range(20):
+        cs, rs = rng.normal(size=(len(cats), 3)), rng.normal(size=(len(rels), 3, 3))
+        sg, sl = solver.solve(g, cs, rs, gold), solver.solve(loss, cs, rs, gold)
+        assert (sg.root(g) == gold).all()
+        assert sl.objective >= sg.objective - 1e-9
+
+
+def test_structures_are_shared_by_shape_not_predicate_names():
+    a = build_structure(compile_graph(from_string("λx.∃y.red(x) ∧ on-rel(x,y) ∧ cube(y)")), 3, "gold")
+    b = build_structure(compile_graph(from_string("λx.∃y.blue(x) ∧ left-rel(x,y) ∧ ball(y)")), 3, "gold")
+    assert a[0].key == b[0].key and a[1] != b[1]
+
+
+def test_infeasible_presupposition_reported_not_raised():
+    graph = compile_graph(from_string("λx.the{x|ball(x)}"))
+    s, cats, _ = build_structure(graph, 3, "gold")
+    sol = make_solver("lp").solve(s, np.zeros((1, 3)), np.zeros((0, 3, 3)), np.array([True, True, False]))
+    assert not sol.feasible and sol.objective == float("-inf")
+
+
+def test_bad_gold_shape_is_named():
+    graph = compile_graph(from_string("λx.ball(x)"))
+    s, _, _ = build_structure(graph, 3, "gold")
+    with pytest.raises(ValueError, match="shape"):
+        make_solver("lp").solve(s, np.zeros((1, 3)), np.zeros((0, 3, 3)), np.array([True]))
