@@ -1,0 +1,19 @@
+# @package _global_
+# python train.py -m hparams_search=optuna   (maximises held-out accuracy)
+defaults:
+  - override /hydra/sweeper: optuna
+  - override /hydra/sweeper/sampler: tpe
+
+hydra:
+  sweeper:
+    direction: maximize
+    study_name: lsp_torch
+    n_trials: 20
+    n_jobs: 1
+    sampler:
+      seed: ${seed}
+    params:
+      trainer.lr: tag(log, interval(0.03, 1.0))
+      trainer.l2: tag(log, interval(0.01, 3.0))
+      parser.beam: choice(8, 12, 16)
+      trainer.epochs: range(2, 8)

@@ -1,0 +1,3 @@
+enabled: false
+samples: 0
+images: 0

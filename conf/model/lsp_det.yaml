@@ -1,0 +1,8 @@
+# LSP+det, the paper's literal reading: the noun phrase under "the" denotes exactly one segment.
+name: lsp_det
+determiners: lsp_det
+reading: literal
+one_object: true   # predict the highest-scoring denotation of exactly one object (section VII-B)
+k_train: 6         # parses per utterance in training
+k_test: 6
+init_scale: 0.01

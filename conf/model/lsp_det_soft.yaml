@@ -1,0 +1,7 @@
+# LSP+det, soft reading: uniqueness as a penalised slack.
+defaults:
+  - lsp_det
+  - _self_
+name: lsp_det_soft
+reading: soft
+soft_penalty: 1.0

@@ -1,0 +1,2 @@
+# the same LP through cvxpy DPP re-solves
+name: cvxpy

@@ -1,0 +1,2 @@
+# the same LP through highspy (vertex solutions)
+name: highs

@@ -1,0 +1,2 @@
+# the exact ILP (scipy.optimize.milp, HiGHS branch and bound)
+name: milp

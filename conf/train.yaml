@@ -1,0 +1,32 @@
+# python train.py [model=lsp|lsp_det|lsp_det_relational|lsp_det_soft] [split=scene|participant] [seed=N]
+defaults:
+  - paths: default
+  - data: gre3d3
+  - segmentation: auto
+  - features: default
+  - parser: default
+  - model: lsp_det
+  - solver: lp
+  - trainer: default
+  - logger: tensorboard
+  - experiment: null
+  - hparams_search: null
+  - override hydra/launcher: joblib
+  - _self_
+
+seed: 0
+split: scene      # scene: held-out scene groups (honest on GRE3D3); participant: held-out people, as the paper
+folds: 5
+fold_subset: null # e.g. [0] to train one fold
+run_dir: null     # where checkpoints, TensorBoard logs and metrics go; default: Hydra's run folder
+
+hydra:
+  run:
+    dir: ${paths.output_dir}/train/${model.name}/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: ${paths.output_dir}/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.override_dirname}
+  job:
+    chdir: false
+  launcher:
+    n_jobs: 2

@@ -1,0 +1,192 @@
+"""``train(cfg) -> metrics``: k-fold cross-validation of one model variant, as a plain function.
+
+Per fold: a lexicon induced from the training utterances, feature normalisation fitted on the training scenes,
+an LSP model trained by the M³N subgradient method, checkpoints after every epoch (``trainer.resume=true``
+continues from the last one), the final model with its lexicon, normalisation and resolved config, TensorBoard
+curves, and held-out denotation accuracy. ``python train.py`` is a thin Hydra wrapper around this.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import random
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from omegaconf import DictConfig, OmegaConf
+
+from lsp_torch.config import corpus_from_cfg, perceiver_from_cfg, resolve_path
+from lsp_torch.data.corpus import Corpus
+from lsp_torch.data.folds import Fold, make_folds
+from lsp_torch.io import atomic_torch_save, atomic_write_json, atomic_write_text
+from lsp_torch.learning.data import Instance, make_instances
+from lsp_torch.learning.model import LSPModel, ModelSettings
+from lsp_torch.learning.normalizer import FeatureNormalizer
+from lsp_torch.learning.tb_logger import TensorBoardLogger
+from lsp_torch.learning.trainer import Trainer, TrainerSettings, evaluate_instances
+from lsp_torch.perception.scene import PerceivedScene
+from lsp_torch.semantics.lexicon import induce_lexicon
+
+__all__ = ["train", "prepare", "fold_model_path", "load_fold_model", "model_settings", "trainer_settings",
+           "METRIC"]  # fmt: skip
+
+log = logging.getLogger(__name__)
+MODEL_FILE = "model.pt"
+#: The metric ``train`` returns for sweepers to optimise (held-out denotation accuracy, micro-averaged).
+METRIC = "accuracy"
+
+
+def seed_everything(seed: int) -> None:
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+
+
+def model_settings(cfg: DictConfig) -> ModelSettings:
+    m = cfg.model
+    return ModelSettings(
+        determiners=m.determiners,
+        reading=m.reading,
+        soft_penalty=float(m.get("soft_penalty", 1.0)),
+        one_object=bool(m.one_object),
+        k_train=int(m.k_train),
+        k_test=int(m.k_test),
+        beam=int(cfg.parser.beam),
+        rules=tuple(cfg.parser.rules),
+        init_weights=dict(OmegaConf.to_container(cfg.parser.init_weights)),  # type: ignore[arg-type]
+    )
+
+
+def trainer_settings(cfg: DictConfig) -> TrainerSettings:
+    t = cfg.trainer
+    return TrainerSettings(
+        epochs=int(t.epochs), batch_size=int(t.batch_size), lr=float(t.lr), l2=float(t.l2), optimizer=t.optimizer,
+        reparse_every=int(t.reparse_every), seed=int(cfg.seed), progress=bool(t.progress), eval_every=int(t.eval_every),
+    )  # fmt: skip
+
+
+def fold_model_path(run_dir: Path, fold: int) -> Path:
+    return run_dir / f"fold{fold}" / MODEL_FILE
+
+
+def load_fold_model(run_dir: Path, fold: int, solver: str = "lp") -> tuple[LSPModel, dict]:
+    blob = torch.load(fold_model_path(run_dir, fold), weights_only=False)
+    return LSPModel.from_state_dict(blob["model"], solver), blob
+
+
+def prepare(cfg: DictConfig) -> tuple[Corpus, dict[str, PerceivedScene], list[Fold]]:
+    """Corpus, perceived scenes (segmentation and features, cached) and folds."""
+    corpus = corpus_from_cfg(cfg.data)
+    perceiver = perceiver_from_cfg(cfg)
+    perceived = {sid: perceiver(scene) for sid, scene in corpus.scenes.items()}
+    folds = make_folds(corpus, cfg.split, int(cfg.folds), int(cfg.seed))
+    return corpus, perceived, folds
+
+
+def _build_model(cfg: DictConfig, corpus: Corpus, fold: Fold, perceived: dict[str, PerceivedScene]) -> LSPModel:
+    settings = model_settings(cfg)
+    lexicon = induce_lexicon([corpus.examples[i].text for i in fold.train], settings.determiners,
+                             float(cfg.parser.min_tag_share))  # fmt: skip
+    train_scenes = sorted({corpus.examples[i].scene_id for i in fold.train})
+    normalizer = FeatureNormalizer.fit([perceived[s].features for s in train_scenes])
+    any_scene = next(iter(perceived.values())).features
+    return LSPModel(lexicon, normalizer, int(any_scene.cat.shape[1]), int(any_scene.rel.shape[2]), settings,
+                    cfg.solver.name, seed=int(cfg.seed) * 1000 + fold.index, init_scale=float(cfg.model.init_scale))  # fmt: skip
+
+
+def _hparams(cfg: DictConfig) -> dict[str, Any]:
+    return {
+        "model": cfg.model.name, "determiners": cfg.model.determiners, "reading": cfg.model.reading,
+        "split": cfg.split, "segmentation": cfg.segmentation.mode, "seed": int(cfg.seed), "lr": float(cfg.trainer.lr),
+        "l2": float(cfg.trainer.l2), "epochs": int(cfg.trainer.epochs), "beam": int(cfg.parser.beam),
+        "k_train": int(cfg.model.k_train), "solver": cfg.solver.name, "data": cfg.data.name,
+    }  # fmt: skip
+
+
+def train_fold(
+    cfg: DictConfig, corpus: Corpus, perceived: dict[str, PerceivedScene], fold: Fold, run_dir: Path
+) -> tuple[LSPModel, list[Instance], dict[str, Any]]:
+    """Train (or resume, or load a finished) model for one fold and evaluate it on the held-out part."""
+    fold_dir = run_dir / f"fold{fold.index}"
+    fold_dir.mkdir(parents=True, exist_ok=True)
+    train_set = make_instances(corpus, fold.train, perceived)
+    test_set = make_instances(corpus, fold.test, perceived)
+    features = {sid: p.features for sid, p in perceived.items()}
+    final = fold_dir / MODEL_FILE
+    if final.is_file() and not cfg.trainer.get("retrain", False):
+        model, blob = load_fold_model(run_dir, fold.index, cfg.solver.name)
+        history = blob["history"]
+        log.info("fold %d: loaded the finished model from %s", fold.index, final)
+    else:
+        model = _build_model(cfg, corpus, fold, perceived)
+        logger = None
+        if cfg.logger.enabled:
+            samples = train_set[: int(cfg.logger.samples)]
+            logger = TensorBoardLogger(run_dir / "tensorboard" / f"fold{fold.index}", samples, perceived,
+                                       {sid: s.clean_image for sid, s in corpus.scenes.items()})  # fmt: skip
+        trainer = Trainer(model, trainer_settings(cfg), checkpoint_dir=fold_dir, logger=logger)
+        if cfg.trainer.resume:
+            trainer.resume()
+        history = trainer.fit(train_set, features, test_set, description=f"fold {fold.index}")
+        if logger is not None:
+            seen, picks = set(), []
+            for inst in test_set:
+                if inst.scene_id not in seen:
+                    seen.add(inst.scene_id)
+                    picks.append(inst)
+            logger.denotations(model, picks[: int(cfg.logger.images)], len(history))
+            logger.close()
+        blob = {"model": model.state_dict(), "fold": fold.index, "held_out": list(fold.held_out),
+                "test_scenes": sorted({i.scene_id for i in test_set}), "history": history,
+                "config": OmegaConf.to_container(cfg, resolve=True)}  # fmt: skip
+        atomic_torch_save(blob, final)
+        atomic_write_text(fold_dir / "lexicon.json", model.lexicon.to_json())
+        atomic_write_text(fold_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
+    result = evaluate_instances(model, test_set, features)
+    result["fold"] = fold.index
+    result["held_out"] = list(fold.held_out)
+    result["history"] = history
+    return model, test_set, result
+
+
+def train(cfg: DictConfig, run_dir: str | Path | None = None) -> dict[str, Any]:
+    """Cross-validate the configured model; returns held-out metrics (``METRIC`` is the headline)."""
+    seed_everything(int(cfg.seed))
+    out = resolve_path(run_dir or cfg.run_dir or ".")
+    out.mkdir(parents=True, exist_ok=True)
+    corpus, perceived, folds = prepare(cfg)
+    if cfg.get("fold_subset"):
+        folds = [f for f in folds if f.index in set(cfg.fold_subset)]
+    per_fold = []
+    for fold in folds:
+        _, _, result = train_fold(cfg, corpus, perceived, fold, out)
+        per_fold.append(result)
+        log.info("fold %d: held-out accuracy %.3f (relational %.3f) on %d examples", fold.index,
+                 result["accuracy"], result["accuracy_relational"], result["examples"])  # fmt: skip
+    n = sum(r["examples"] for r in per_fold)
+    nr = sum(r["relational_examples"] for r in per_fold)
+    metrics = {
+        METRIC: sum(r["accuracy"] * r["examples"] for r in per_fold) / max(n, 1),
+        "accuracy_relational": sum(r["accuracy_relational"] * r["relational_examples"] for r in per_fold) / max(nr, 1),
+        "per_fold": [r["accuracy"] for r in per_fold],
+        "per_fold_relational": [r["accuracy_relational"] for r in per_fold],
+        "examples": n,
+        "model": cfg.model.name,
+        "split": cfg.split,
+        "segmentation": cfg.segmentation.mode,
+    }
+    fallbacks = sum(h.get("presupposition_relaxed", 0.0) for r in per_fold for h in r["history"][-1:])
+    metrics["presupposition_relaxed_last_epoch"] = fallbacks
+    if cfg.logger.enabled:
+        tb = TensorBoardLogger(out / "tensorboard")
+        tb.hparams(_hparams(cfg), {"hparam/accuracy": metrics[METRIC],
+                                   "hparam/accuracy_relational": metrics["accuracy_relational"]})  # fmt: skip
+        tb.close()
+    atomic_write_json(out / "metrics.json", metrics)
+    atomic_write_json(out / "predictions.json", [p for r in per_fold for p in r["predictions"]])
+    log.info("held-out accuracy %.3f, relational %.3f (%s)", metrics[METRIC], metrics["accuracy_relational"],
+             json.dumps(metrics["per_fold"]))  # fmt: skip
+    return metrics

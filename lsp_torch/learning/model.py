@@ -1,0 +1,246 @@
+"""An LSP model: lexicon and parser, perceptual classifiers, parse scorer and the inference that joins them.
+
+``predict`` finds the highest-scoring (parse, knowledge base, denotation) for an utterance on a scene, as
+section VII-B does, optionally restricted to denotations of exactly one object.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+import torch
+
+from lsp_torch.inference.ilp import LPStructure, ProblemKind, build_structure, structure_key
+from lsp_torch.inference.solve import Solution, Solver, make_solver
+from lsp_torch.learning.modules import Grounding, ParseScorer
+from lsp_torch.learning.normalizer import FeatureNormalizer
+from lsp_torch.perception.features import SceneFeatures
+from lsp_torch.semantics.ccg import RULES
+from lsp_torch.semantics.chart import SKIP, ChartParser, Parse, entry_type
+from lsp_torch.semantics.graph import CompileError, EvalGraph, Node, compile_graph
+from lsp_torch.semantics.lexicon import Lexicon
+from lsp_torch.semantics.tokens import Token
+
+__all__ = ["ModelSettings", "Candidate", "Decision", "LSPModel", "UPOS", "strip_marks"]
+
+#: Universal POS tags, for the ``skip:<tag>`` parse features.
+UPOS = ("ADJ", "ADP", "ADV", "AUX", "CCONJ", "DET", "INTJ", "NOUN", "NUM", "PART", "PRON", "PROPN", "PUNCT",
+        "SCONJ", "SYM", "VERB", "X")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class ModelSettings:
+    """What distinguishes model variants (``conf/model``): determiners, their reading, search sizes."""
+
+    determiners: str = "lsp_det"  # "lsp" (λf.f) or "lsp_det" (presuppositions)
+    reading: str = "literal"  # "literal" | "relational" | "soft"
+    soft_penalty: float = 1.0
+    one_object: bool = True  # predict denotations of exactly one object (section VII-B)
+    k_train: int = 6
+    k_test: int = 6
+    beam: int = 12
+    rules: tuple[str, ...] = ("forward_application", "backward_application")
+    init_weights: dict[str, float] = field(default_factory=lambda: {SKIP: -1.0})
+
+
+@dataclass
+class Candidate:
+    """A parse with its compiled evaluation graph."""
+
+    parse: Parse
+    graph: EvalGraph
+
+
+@dataclass
+class Decision:
+    """The best (parse, knowledge base) for one problem kind, and how it was found."""
+
+    candidate: Candidate
+    solution: Solution
+    structure: LPStructure
+    cat_slots: tuple[str, ...]
+    rel_slots: tuple[str, ...]
+    total: float  # parse score + LP objective
+    relaxed: bool = False  # presuppositions were dropped because no parse could meet them
+
+
+def _free_value(cat_slots: np.ndarray, rel_slots: np.ndarray) -> float:
+    """What the mentioned predicates would score left to themselves (each instance true iff its score is
+    positive): subtracted so that parses mentioning different predicates compare on the same knowledge base."""
+    off = ~np.eye(rel_slots.shape[1], dtype=bool) if rel_slots.size else None
+    free = float(np.clip(cat_slots, 0, None).sum())
+    if off is not None:
+        free += float((np.clip(rel_slots, 0, None) * off).sum())
+    return free
+
+
+def strip_marks(graph: EvalGraph) -> EvalGraph:
+    """The graph without presupposition marks (the relaxation when no knowledge base can meet them)."""
+    return EvalGraph(tuple(Node(n.op, n.var, n.pred, n.children, n.rels, None) for n in graph.nodes), graph.root)
+
+
+class LSPModel:
+    """f(γ, Γ, ℓ, t, z, d; θ) = f_prs + f_gnd + f_eval, with inference through the ILP's LP relaxation."""
+
+    def __init__(
+        self,
+        lexicon: Lexicon,
+        normalizer: FeatureNormalizer,
+        d_cat: int,
+        d_rel: int,
+        settings: ModelSettings,
+        solver: str | Solver = "lp",
+        seed: int = 0,
+        init_scale: float = 0.01,
+    ) -> None:
+        self.lexicon = lexicon
+        self.settings = settings
+        self.normalizer = normalizer
+        self.parser = ChartParser(lexicon, rules=settings.rules, beam=settings.beam)
+        gen = torch.Generator().manual_seed(seed)
+        self.grounding = Grounding(sorted(lexicon.categories), sorted(lexicon.relations), d_cat, d_rel,
+                                   init_scale=init_scale, generator=gen)  # fmt: skip
+        self.parse_scorer = ParseScorer(self.parse_feature_names(lexicon, settings.rules), settings.init_weights)
+        self.solver = make_solver(solver) if isinstance(solver, str) else solver
+        self._structures: dict[tuple, LPStructure] = {}
+
+    # ------------------------------------------------------------ parts
+    @staticmethod
+    def parse_feature_names(lexicon: Lexicon, rules: tuple[str, ...]) -> list[str]:
+        names = {SKIP} | {f"{SKIP}:{t}" for t in UPOS} | {f"rule:{r}" for r in RULES if r in rules}
+        for table in (lexicon.entries, lexicon.by_lemma):
+            for entries in table.values():
+                for e in entries:
+                    names.add(f"lex:{e.id}")
+                    names.add(entry_type(e))
+        return sorted(names)
+
+    def parameters(self) -> list[torch.nn.Parameter]:
+        return list(self.grounding.parameters()) + list(self.parse_scorer.parameters())
+
+    def l2_weights(self) -> list[torch.Tensor]:
+        return self.grounding.weights() + [self.parse_scorer.weight]
+
+    def scene_scores(self, features: SceneFeatures) -> tuple[torch.Tensor, torch.Tensor]:
+        """Instance scores ``[C, E]`` and ``[R, E, E]`` of every predicate on a scene (differentiable)."""
+        cat, rel = self.normalizer(features)
+        return self.grounding(cat, rel)
+
+    def candidates(self, tokens: tuple[Token, ...], k: int) -> list[Candidate]:
+        """The k best parses under the current parse weights that compile to evaluation graphs."""
+        out = []
+        for p in self.parser.parse(tokens, self.parse_scorer.weight_map(), k=k):
+            try:
+                out.append(Candidate(p, compile_graph(p.term)))
+            except CompileError:
+                continue
+        return out
+
+    # ------------------------------------------------------------ inference
+    def structure(self, graph: EvalGraph, num_entities: int, kind: ProblemKind) -> tuple[LPStructure, tuple, tuple]:
+        s = self.settings
+        one = s.one_object and kind is ProblemKind.PREDICT
+        key, cats, rels = structure_key(graph, num_entities, kind, s.reading, one)
+        full_key = (key, s.soft_penalty if s.reading == "soft" else None)
+        if full_key not in self._structures:
+            self._structures[full_key] = build_structure(graph, num_entities, kind, s.reading, one, s.soft_penalty)[0]
+        return self._structures[full_key], cats, rels
+
+    def _slot_scores(self, cats: tuple, rels: tuple, cat_np: np.ndarray, rel_np: np.ndarray) -> tuple:
+        ci = [self.grounding.cat_index[c] for c in cats]
+        ri = [self.grounding.rel_index[r] for r in rels]
+        E = cat_np.shape[1]
+        return (cat_np[ci] if ci else np.zeros((0, E))), (rel_np[ri] if ri else np.zeros((0, E, E)))
+
+    def decide(
+        self,
+        candidates: list[Candidate],
+        parse_scores: np.ndarray,
+        cat_np: np.ndarray,
+        rel_np: np.ndarray,
+        kind: ProblemKind,
+        gold: np.ndarray | None,
+        stats: dict[str, Any] | None = None,
+    ) -> Decision | None:
+        """The best candidate and knowledge base for one problem kind; presuppositions that no parse can meet
+        are relaxed (and counted) rather than left to stall."""
+        for relax in (False, True):
+            best: Decision | None = None
+            for cand, pscore in zip(candidates, parse_scores, strict=True):
+                graph = strip_marks(cand.graph) if relax else cand.graph
+                if relax and not cand.graph.marked:
+                    continue
+                s, cats, rels = self.structure(graph, cat_np.shape[1], kind)
+                cs, rs = self._slot_scores(cats, rels, cat_np, rel_np)
+                sol = self.solver.solve(s, cs, rs, gold)
+                if stats is not None:
+                    stats["solves"] = stats.get("solves", 0) + 1
+                    stats["integral"] = stats.get("integral", 0) + int(sol.integral)
+                    stats["fallbacks"] = stats.get("fallbacks", 0) + int(sol.fallback)
+                    stats["solve_seconds"] = stats.get("solve_seconds", 0.0) + sol.seconds
+                    stats["infeasible"] = stats.get("infeasible", 0) + int(not sol.feasible)
+                if not sol.feasible:
+                    continue
+                total = float(pscore) + sol.objective - _free_value(cs, rs)
+                if best is None or total > best.total:
+                    best = Decision(replace(cand, graph=graph), sol, s, cats, rels, total, relaxed=relax)
+            if best is not None:
+                if relax and stats is not None:
+                    stats["relaxed"] = stats.get("relaxed", 0) + 1
+                return best
+        return None
+
+    def score_decision(self, d: Decision, parse_score: torch.Tensor, cat: torch.Tensor, rel: torch.Tensor) -> torch.Tensor:
+        """f(ℓ, t, z, Γ) of a decision as a torch expression of the parameters (for the subgradient).
+
+        Up to a constant shared by all decisions on the scene: ``f_gnd`` sums over every predicate, and a
+        predicate the parse does not mention is set to its own best (true where its score is positive), so each
+        mentioned instance counts as ``s·x − max(0, s)``.
+        """
+        ci = [self.grounding.cat_index[c] for c in d.cat_slots]
+        ri = [self.grounding.rel_index[r] for r in d.rel_slots]
+        total = parse_score
+        if ci:
+            x = torch.as_tensor(d.solution.categories(d.structure), dtype=cat.dtype)
+            total = total + (cat[ci] * x - torch.relu(cat[ci])).sum()
+        if ri:
+            x = torch.as_tensor(d.solution.relations(d.structure), dtype=rel.dtype)
+            off = ~torch.eye(rel.shape[1], dtype=torch.bool)
+            total = total + ((rel[ri] * x - torch.relu(rel[ri])) * off).sum()
+        return total
+
+    @torch.no_grad()
+    def predict(self, tokens: tuple[Token, ...], features: SceneFeatures, stats: dict | None = None) -> Decision | None:
+        """The highest-scoring denotation for an utterance on a scene (None when nothing parses)."""
+        cands = self.candidates(tokens, self.settings.k_test)
+        if not cands or features.num_segments == 0:
+            return None
+        cat, rel = self.scene_scores(features)
+        pscores = self.parse_scorer([c.parse.features for c in cands]).numpy()
+        return self.decide(cands, pscores, cat.numpy().astype(np.float64), rel.numpy().astype(np.float64),
+                           ProblemKind.PREDICT, None, stats)  # fmt: skip
+
+    # ------------------------------------------------------------ persistence
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "grounding": self.grounding.state_dict(),
+            "grounding_vocab": {"categories": self.grounding.categories, "relations": self.grounding.relations},
+            "parse_scorer": self.parse_scorer.state_dict(),
+            "parse_features": self.parse_scorer.features,
+            "normalizer": self.normalizer.state_dict(),
+            "lexicon": self.lexicon.to_json(),
+            "settings": self.settings.__dict__ | {"rules": list(self.settings.rules)},
+        }
+
+    @classmethod
+    def from_state_dict(cls, d: dict[str, Any], solver: str = "lp") -> LSPModel:
+        settings = ModelSettings(**(d["settings"] | {"rules": tuple(d["settings"]["rules"])}))
+        norm = FeatureNormalizer.from_state_dict(d["normalizer"])
+        lex = Lexicon.from_json(d["lexicon"])
+        model = cls(lex, norm, int(norm.cat_mean.shape[0]), int(norm.rel_mean.shape[0]), settings, solver)
+        model.grounding.load_state_dict(d["grounding"])
+        model.parse_scorer = ParseScorer(d["parse_features"])
+        model.parse_scorer.load_state_dict(d["parse_scorer"])
+        return model

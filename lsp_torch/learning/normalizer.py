@@ -1,0 +1,50 @@
+"""Feature normalisation fitted on training scenes: each dimension standardised, then each category block
+(HOG, colour, geometry) scaled to unit total variance so that a 324-d HOG does not drown a 14-d geometry block
+(DESIGN.md: standardising HOG next to a colour histogram dropped colour accuracy from 1.00 to 0.57)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import torch
+
+from lsp_torch.perception.features import SceneFeatures
+
+__all__ = ["FeatureNormalizer"]
+
+
+class FeatureNormalizer:
+    """``(x − mean) / std · block_scale`` for category and relation features."""
+
+    def __init__(self, cat_mean, cat_scale, rel_mean, rel_scale) -> None:  # type: ignore[no-untyped-def]
+        self.cat_mean, self.cat_scale = cat_mean, cat_scale
+        self.rel_mean, self.rel_scale = rel_mean, rel_scale
+
+    @classmethod
+    def fit(cls, scenes: Iterable[SceneFeatures], eps: float = 1e-6) -> FeatureNormalizer:
+        scenes = list(scenes)
+        if not scenes:
+            raise ValueError("cannot fit feature normalisation on no scenes")
+        cat = torch.cat([s.cat for s in scenes])
+        rel = torch.cat([s.rel[~torch.eye(s.num_segments, dtype=torch.bool)] for s in scenes])
+        cat_mean, cat_std = cat.mean(0), cat.std(0).clamp_min(eps)
+        scale = 1.0 / cat_std
+        for block in scenes[0].cat_blocks.values():
+            scale[block] /= (block.stop - block.start) ** 0.5
+        live = cat.std(0) > eps  # constant dimensions carry nothing
+        scale = torch.where(live, scale, torch.zeros_like(scale))
+        rel_mean, rel_std = rel.mean(0), rel.std(0).clamp_min(eps)
+        rel_scale = torch.where(rel.std(0) > eps, 1.0 / rel_std, torch.zeros_like(rel_std))
+        return cls(cat_mean, scale, rel_mean, rel_scale)
+
+    def __call__(self, f: SceneFeatures) -> tuple[torch.Tensor, torch.Tensor]:
+        """Normalised ``[E, D_cat]`` and ``[E, E, D_rel]`` features."""
+        return (f.cat - self.cat_mean) * self.cat_scale, (f.rel - self.rel_mean) * self.rel_scale
+
+    def state_dict(self) -> dict[str, torch.Tensor]:
+        return {"cat_mean": self.cat_mean, "cat_scale": self.cat_scale, "rel_mean": self.rel_mean,
+                "rel_scale": self.rel_scale}  # fmt: skip
+
+    @classmethod
+    def from_state_dict(cls, d: dict[str, torch.Tensor]) -> FeatureNormalizer:
+        return cls(d["cat_mean"], d["cat_scale"], d["rel_mean"], d["rel_scale"])

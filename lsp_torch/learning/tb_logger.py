@@ -1,0 +1,98 @@
+"""TensorBoard logging of training: scalars per epoch, parses of sample utterances as text, scenes with predicted
+denotations drawn as images, and the final metrics as an hparams entry (so the runs of a sweep line up)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import cv2
+import numpy as np
+import torch
+from torch.utils.tensorboard import SummaryWriter
+
+from lsp_torch.learning.data import Instance
+from lsp_torch.learning.model import LSPModel
+from lsp_torch.perception.scene import PerceivedScene, read_image
+
+__all__ = ["TensorBoardLogger", "SCALARS", "draw_denotation"]
+
+#: Scalar names as written to TensorBoard, defined once (the trainer's metric keys map onto them).
+SCALARS = {
+    "hinge": "loss/hinge",
+    "train_accuracy": "accuracy/train",
+    "heldout_accuracy": "accuracy/heldout",
+    "integral_rate": "inference/lp_integral_rate",
+    "milp_fallbacks": "inference/milp_fallbacks",
+    "presupposition_relaxed": "inference/presupposition_relaxed",
+    "gold_infeasible": "inference/gold_infeasible",
+    "solve_seconds": "inference/solve_seconds",
+    "epoch_seconds": "time/epoch_seconds",
+}
+
+
+def draw_denotation(image_bgr: np.ndarray, scene: PerceivedScene, predicted: Sequence[int], target: int | None) -> np.ndarray:
+    """The scene with every segment's box, the target's in blue and the predicted denotation in green (RGB)."""
+    img = image_bgr.copy()
+    for i, seg in enumerate(scene.segments):
+        x, y, w, h = seg.box
+        colour = (160, 160, 160)
+        thick = 1
+        if i == target:
+            colour, thick = (255, 80, 0), 2
+        if i in predicted:
+            colour, thick = (0, 200, 0), 3
+        cv2.rectangle(img, (x, y), (x + w - 1, y + h - 1), colour, thick)
+        cv2.putText(img, str(i), (x + 3, y + 14), cv2.FONT_HERSHEY_SIMPLEX, 0.45, colour, 1, cv2.LINE_AA)
+    return img[:, :, ::-1].copy()
+
+
+class TensorBoardLogger:
+    """Writes one fold's training curves and samples under ``log_dir``."""
+
+    def __init__(
+        self,
+        log_dir: Path,
+        samples: Sequence[Instance] = (),
+        scenes: dict[str, PerceivedScene] | None = None,
+        images: dict[str, Path] | None = None,
+        image_every: int = 0,
+    ) -> None:
+        self.writer = SummaryWriter(str(log_dir))
+        self.samples = list(samples)
+        self.scenes = scenes or {}
+        self.images = images or {}
+        self.image_every = image_every
+
+    def epoch(self, epoch: int, metrics: dict[str, float], model: LSPModel) -> None:
+        for key, tag in SCALARS.items():
+            if key in metrics:
+                self.writer.add_scalar(tag, metrics[key], epoch + 1)
+        if self.samples:
+            lines = []
+            with torch.no_grad():
+                for inst in self.samples:
+                    cands = model.candidates(inst.tokens, 1)
+                    best = str(cands[0].parse.term) if cands else "(no parse)"
+                    lines.append(f"| {inst.text} | `{best}` |")
+            self.writer.add_text("parses", "| utterance | best parse |\n|---|---|\n" + "\n".join(lines), epoch + 1)
+        self.writer.flush()
+
+    def denotations(self, model: LSPModel, instances: Sequence[Instance], step: int) -> None:
+        """Images of held-out scenes with the predicted denotation drawn."""
+        for n, inst in enumerate(instances):
+            scene = self.scenes.get(inst.scene_id)
+            path = self.images.get(inst.scene_id)
+            if scene is None or path is None:
+                continue
+            d = model.predict(inst.tokens, scene.features)
+            pred = np.flatnonzero(d.solution.root(d.structure) > 0.5).tolist() if d is not None else []
+            img = draw_denotation(read_image(path), scene, pred, inst.target)
+            self.writer.add_image(f"denotation/{n}_{inst.scene_id}", img, step, dataformats="HWC")
+            self.writer.add_text(f"denotation/{n}_{inst.scene_id}", f"{inst.text} → {pred} (target {inst.target})", step)
+
+    def hparams(self, hparams: dict, metrics: dict[str, float]) -> None:
+        self.writer.add_hparams(hparams, metrics, run_name=".")
+
+    def close(self) -> None:
+        self.writer.close()

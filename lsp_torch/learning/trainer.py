@@ -1,0 +1,229 @@
+"""Weakly supervised max-margin training by batched stochastic subgradient descent (section III-D).
+
+For each instance (utterance z, scene d, pointed-at denotation γ*): take the k best parses under the current
+parse weights; over parses and knowledge bases, find the best explanation consistent with γ* (the
+gold-constrained ILP) and the best loss-augmented one (Hamming loss on the root denotation); the structured
+hinge ``max(0, f(ŷ) + Δ(ŷ) − f(y*))`` plus ``λ/2 ‖θ‖²`` is computed in torch on the chosen structures, so
+autograd gives the subgradient for the perceptual classifiers and the parse scorer together. LSP+det enforces
+the presuppositions in both problems; an instance whose presuppositions no parse can meet is relaxed and counted.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from lsp_torch.inference.ilp import ProblemKind
+from lsp_torch.io import atomic_torch_save
+from lsp_torch.learning.data import Instance
+from lsp_torch.learning.model import Candidate, LSPModel
+from lsp_torch.perception.features import SceneFeatures
+
+__all__ = ["TrainerSettings", "Trainer", "EpochLogger", "evaluate_instances", "hinge_terms"]
+
+log = logging.getLogger(__name__)
+CHECKPOINT = "checkpoint.pt"
+
+
+@dataclass(frozen=True)
+class TrainerSettings:
+    """``conf/trainer``."""
+
+    epochs: int = 8
+    batch_size: int = 16
+    lr: float = 0.3
+    l2: float = 1e-3
+    optimizer: str = "adagrad"  # "sgd" | "adagrad" | "adam"
+    reparse_every: int = 1  # re-run the chart with the current parse weights every n epochs
+    seed: int = 0
+    progress: bool = True
+    eval_every: int = 1
+
+
+class EpochLogger(Protocol):
+    def epoch(self, epoch: int, metrics: dict[str, float], model: LSPModel) -> None: ...
+
+
+def _optimizer(name: str, params: list[torch.nn.Parameter], lr: float) -> torch.optim.Optimizer:
+    if name == "sgd":
+        return torch.optim.SGD(params, lr=lr)
+    if name == "adagrad":
+        return torch.optim.Adagrad(params, lr=lr)
+    if name == "adam":
+        return torch.optim.Adam(params, lr=lr)
+    raise ValueError(f"unknown optimizer {name!r}; known: sgd, adagrad, adam")
+
+
+def hinge_terms(
+    model: LSPModel,
+    inst: Instance,
+    cands: list[Candidate],
+    cat: torch.Tensor,
+    rel: torch.Tensor,
+    stats: dict[str, Any],
+) -> torch.Tensor | None:
+    """The structured hinge of one instance as a torch scalar (None when it teaches nothing)."""
+    if not cands or inst.gold is None:
+        stats["no_parse"] = stats.get("no_parse", 0) + 1
+        return None
+    pscores = model.parse_scorer([c.parse.features for c in cands])
+    ps_np = pscores.detach().numpy()
+    cat_np, rel_np = cat.detach().numpy().astype(np.float64), rel.detach().numpy().astype(np.float64)
+    gold = model.decide(cands, ps_np, cat_np, rel_np, ProblemKind.GOLD, inst.gold, stats)
+    if gold is None:
+        stats["gold_infeasible"] = stats.get("gold_infeasible", 0) + 1
+        return None
+    loss = model.decide(cands, ps_np, cat_np, rel_np, ProblemKind.LOSS, inst.gold, stats)
+    if loss is None:
+        return None
+    idx = {id(c.parse): i for i, c in enumerate(cands)}
+    f_gold = model.score_decision(gold, pscores[idx[id(gold.candidate.parse)]], cat, rel)
+    f_loss = model.score_decision(loss, pscores[idx[id(loss.candidate.parse)]], cat, rel)
+    delta = float((loss.solution.root(loss.structure) != inst.gold).sum())
+    return torch.clamp(f_loss + delta - f_gold, min=0.0)
+
+
+def evaluate_instances(
+    model: LSPModel, instances: Sequence[Instance], features: dict[str, SceneFeatures], stats: dict | None = None
+) -> dict[str, Any]:
+    """Denotation accuracy (exactly the target's segment), overall and on relational descriptions."""
+    correct = total = rel_correct = rel_total = 0
+    predictions = []
+    for inst in instances:
+        d = model.predict(inst.tokens, features[inst.scene_id], stats)
+        ok = False
+        pred: list[int] = []
+        if d is not None:
+            root = d.solution.root(d.structure) > 0.5
+            pred = np.flatnonzero(root).tolist()
+            ok = inst.target is not None and pred == [inst.target]
+        correct += ok * inst.weight
+        total += inst.weight
+        if inst.relational:
+            rel_correct += ok * inst.weight
+            rel_total += inst.weight
+        predictions.append({"text": inst.text, "scene": inst.scene_id, "predicted": pred, "target": inst.target,
+                            "correct": bool(ok), "weight": inst.weight,
+                            "parse": str(d.candidate.parse.term) if d is not None else None})  # fmt: skip
+    return {"accuracy": correct / max(total, 1), "accuracy_relational": rel_correct / max(rel_total, 1),
+            "examples": total, "relational_examples": rel_total, "predictions": predictions}  # fmt: skip
+
+
+class Trainer:
+    """Runs epochs of minibatch subgradient steps; checkpoints atomically after each epoch."""
+
+    def __init__(
+        self,
+        model: LSPModel,
+        settings: TrainerSettings,
+        checkpoint_dir: Path | None = None,
+        logger: EpochLogger | None = None,
+        extra_state: Callable[[], dict] | None = None,
+    ) -> None:
+        self.model = model
+        self.settings = settings
+        self.checkpoint_dir = checkpoint_dir
+        self.logger = logger
+        self.extra_state = extra_state
+        self.optimizer = _optimizer(settings.optimizer, model.parameters(), settings.lr)
+        self.history: list[dict[str, float]] = []
+        self.start_epoch = 0
+
+    def resume(self) -> bool:
+        """Load the last checkpoint, if any; returns whether one was found."""
+        if self.checkpoint_dir is None or not (self.checkpoint_dir / CHECKPOINT).is_file():
+            return False
+        state = torch.load(self.checkpoint_dir / CHECKPOINT, weights_only=False)
+        self.model.grounding.load_state_dict(state["model"]["grounding"])
+        self.model.parse_scorer.load_state_dict(state["model"]["parse_scorer"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.history = state["history"]
+        self.start_epoch = state["epoch"] + 1
+        log.info("resumed from %s at epoch %d", self.checkpoint_dir / CHECKPOINT, self.start_epoch)
+        return True
+
+    def _save(self, epoch: int) -> None:
+        if self.checkpoint_dir is None:
+            return
+        state = {"epoch": epoch, "model": self.model.state_dict(), "optimizer": self.optimizer.state_dict(),
+                 "history": self.history, "trainer": self.settings.__dict__}  # fmt: skip
+        if self.extra_state is not None:
+            state.update(self.extra_state())
+        atomic_torch_save(state, self.checkpoint_dir / CHECKPOINT)
+
+    def fit(
+        self,
+        train: Sequence[Instance],
+        features: dict[str, SceneFeatures],
+        held_out: Sequence[Instance] | None = None,
+        description: str = "train",
+    ) -> list[dict[str, float]]:
+        s = self.settings
+        model = self.model
+        cands: dict[tuple, list[Candidate]] = {}
+        for epoch in range(self.start_epoch, s.epochs):
+            t0 = time.perf_counter()
+            if epoch == self.start_epoch or epoch % s.reparse_every == 0:
+                cands = {}
+                with torch.no_grad():
+                    for inst in train:
+                        key = tuple(t.text for t in inst.tokens)
+                        if key not in cands:
+                            cands[key] = model.candidates(inst.tokens, model.settings.k_train)
+            order = np.random.default_rng([s.seed, epoch]).permutation(len(train))
+            stats: dict[str, Any] = {}
+            total_loss = total_weight = 0.0
+            bar = tqdm(range(0, len(order), s.batch_size), desc=f"{description} epoch {epoch + 1}/{s.epochs}",
+                       disable=not s.progress, leave=False)  # fmt: skip
+            for start in bar:
+                batch = [train[i] for i in order[start : start + s.batch_size]]
+                self.optimizer.zero_grad()
+                scores: dict[str, tuple[torch.Tensor, torch.Tensor]] = {}
+                losses = []
+                weight = 0.0
+                for inst in batch:
+                    if inst.scene_id not in scores:
+                        scores[inst.scene_id] = model.scene_scores(features[inst.scene_id])
+                    cat, rel = scores[inst.scene_id]
+                    h = hinge_terms(model, inst, cands[tuple(t.text for t in inst.tokens)], cat, rel, stats)
+                    weight += inst.weight
+                    if h is not None:
+                        losses.append(h * inst.weight)
+                hinge = torch.stack(losses).sum() / max(weight, 1.0) if losses else torch.zeros(())
+                l2 = sum((w**2).sum() for w in model.l2_weights())
+                loss = hinge + 0.5 * s.l2 * l2
+                loss.backward()
+                self.optimizer.step()
+                total_loss += float(hinge.detach()) * weight
+                total_weight += weight
+                bar.set_postfix(hinge=f"{total_loss / max(total_weight, 1):.3f}")
+            metrics: dict[str, float] = {
+                "epoch": epoch,
+                "hinge": total_loss / max(total_weight, 1.0),
+                "integral_rate": stats.get("integral", 0) / max(stats.get("solves", 0), 1),
+                "milp_fallbacks": float(stats.get("fallbacks", 0)),
+                "presupposition_relaxed": float(stats.get("relaxed", 0)),
+                "gold_infeasible": float(stats.get("gold_infeasible", 0)),
+                "solve_seconds": float(stats.get("solve_seconds", 0.0)),
+                "solves": float(stats.get("solves", 0)),
+            }
+            if s.eval_every and ((epoch + 1) % s.eval_every == 0 or epoch + 1 == s.epochs):
+                metrics["train_accuracy"] = evaluate_instances(model, train, features)["accuracy"]
+                if held_out:
+                    metrics["heldout_accuracy"] = evaluate_instances(model, held_out, features)["accuracy"]
+            metrics["epoch_seconds"] = time.perf_counter() - t0
+            self.history.append(metrics)
+            if self.logger is not None:
+                self.logger.epoch(epoch, metrics, model)
+            self._save(epoch)
+            log.info("%s epoch %d: %s", description, epoch + 1,
+                     ", ".join(f"{k}={v:.3f}" for k, v in metrics.items() if k != "epoch"))  # fmt: skip
+        return self.history
