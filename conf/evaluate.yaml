@@ -1,15 +1,23 @@
-# python evaluate.py task=perception|oracle data=gre3d3 report_path=F
+# python evaluate.py task=perception|oracle|denotation data=gre3d3 report_path=F
 defaults:
+  - _self_
   - paths: default
   - data: gre3d3
   - segmentation: auto
   - features: default
   - parser: default
+  - model: lsp_det
+  - solver: lp
+  - trainer: default
+  - logger: tensorboard
   - task: perception
-  - _self_
 
 seed: 0
 report_path: null  # JSON report; relative paths are taken from where the command was started
+split: scene       # task=denotation: held-out scene groups, or participant
+folds: 5
+n_jobs: 2
+run_dir: null      # task=denotation: trained runs, one folder per model variant (trained first when missing)
 
 hydra:
   run:

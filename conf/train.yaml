@@ -1,5 +1,6 @@
 # python train.py [model=lsp|lsp_det|lsp_det_relational|lsp_det_soft] [split=scene|participant] [seed=N]
 defaults:
+  - _self_
   - paths: default
   - data: gre3d3
   - segmentation: auto
@@ -12,12 +13,12 @@ defaults:
   - experiment: null
   - hparams_search: null
   - override hydra/launcher: joblib
-  - _self_
 
 seed: 0
 split: scene      # scene: held-out scene groups (honest on GRE3D3); participant: held-out people, as the paper
 folds: 5
 fold_subset: null # e.g. [0] to train one fold
+n_jobs: 2         # folds trained in parallel processes (set 1 inside sweeps that already run jobs in parallel)
 run_dir: null     # where checkpoints, TensorBoard logs and metrics go; default: Hydra's run folder
 
 hydra:

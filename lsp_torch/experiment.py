@@ -65,6 +65,7 @@ def trainer_settings(cfg: DictConfig) -> TrainerSettings:
     return TrainerSettings(
         epochs=int(t.epochs), batch_size=int(t.batch_size), lr=float(t.lr), l2=float(t.l2), optimizer=t.optimizer,
         reparse_every=int(t.reparse_every), seed=int(cfg.seed), progress=bool(t.progress), eval_every=int(t.eval_every),
+        eval_train_limit=int(t.get("eval_train_limit", 0)),
     )  # fmt: skip
 
 
@@ -93,8 +94,16 @@ def _build_model(cfg: DictConfig, corpus: Corpus, fold: Fold, perceived: dict[st
     train_scenes = sorted({corpus.examples[i].scene_id for i in fold.train})
     normalizer = FeatureNormalizer.fit([perceived[s].features for s in train_scenes])
     any_scene = next(iter(perceived.values())).features
-    return LSPModel(lexicon, normalizer, int(any_scene.cat.shape[1]), int(any_scene.rel.shape[2]), settings,
-                    cfg.solver.name, seed=int(cfg.seed) * 1000 + fold.index, init_scale=float(cfg.model.init_scale))  # fmt: skip
+    return LSPModel(
+        lexicon,
+        normalizer,
+        int(any_scene.cat.shape[1]),
+        int(any_scene.rel.shape[2]),
+        settings,
+        cfg.solver.name,
+        seed=int(cfg.seed) * 1000 + fold.index,
+        init_scale=float(cfg.model.init_scale),
+    )
 
 
 def _hparams(cfg: DictConfig) -> dict[str, Any]:
@@ -152,6 +161,14 @@ def train_fold(
     return model, test_set, result
 
 
+def _fold_job(cfg: DictConfig, index: int, out: Path) -> dict[str, Any]:
+    """One fold in a worker process (perception comes from the cache the parent filled)."""
+    logging.basicConfig(level=logging.INFO, format="[%(asctime)s][%(name)s][%(levelname)s] - %(message)s")
+    seed_everything(int(cfg.seed))
+    corpus, perceived, folds = prepare(cfg)
+    return train_fold(cfg, corpus, perceived, folds[index], out)[2]
+
+
 def train(cfg: DictConfig, run_dir: str | Path | None = None) -> dict[str, Any]:
     """Cross-validate the configured model; returns held-out metrics (``METRIC`` is the headline)."""
     seed_everything(int(cfg.seed))
@@ -160,11 +177,15 @@ def train(cfg: DictConfig, run_dir: str | Path | None = None) -> dict[str, Any]:
     corpus, perceived, folds = prepare(cfg)
     if cfg.get("fold_subset"):
         folds = [f for f in folds if f.index in set(cfg.fold_subset)]
-    per_fold = []
-    for fold in folds:
-        _, _, result = train_fold(cfg, corpus, perceived, fold, out)
-        per_fold.append(result)
-        log.info("fold %d: held-out accuracy %.3f (relational %.3f) on %d examples", fold.index,
+    jobs = min(int(cfg.get("n_jobs", 1)), len(folds))
+    if jobs > 1:
+        from joblib import Parallel, delayed
+
+        per_fold = Parallel(n_jobs=jobs)(delayed(_fold_job)(cfg, fold.index, out) for fold in folds)
+    else:
+        per_fold = [train_fold(cfg, corpus, perceived, fold, out)[2] for fold in folds]
+    for result in per_fold:
+        log.info("fold %d: held-out accuracy %.3f (relational %.3f) on %d examples", result["fold"],
                  result["accuracy"], result["accuracy_relational"], result["examples"])  # fmt: skip
     n = sum(r["examples"] for r in per_fold)
     nr = sum(r["relational_examples"] for r in per_fold)

@@ -5,6 +5,7 @@ l2: 0.3
 optimizer: adagrad   # sgd | adagrad | adam
 reparse_every: 1     # re-run the chart with the current parse weights every n epochs
 eval_every: 1        # held-out and training accuracy every n epochs (0: only at the end of a fold)
+eval_train_limit: 100  # training accuracy on the first n training instances (0: all)
 resume: false        # continue an interrupted run from its last checkpoint
 retrain: false       # train again even where a fold's finished model exists
 progress: true

@@ -16,7 +16,7 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
-def format_table(report: dict, skip: tuple[str, ...] = ("per_scene", "failures", "descriptions")) -> str:
+def format_table(report: dict, skip: tuple[str, ...] = ("per_scene", "failures", "descriptions", "config")) -> str:
     """The scalar entries of a (nested) report as aligned ``section  metric  value`` rows."""
     rows: list[tuple[str, str, str]] = []
 

@@ -40,7 +40,17 @@ def oracle_task(cfg: DictConfig) -> dict:
     return report
 
 
-TASKS: dict[str, Callable[[DictConfig], dict]] = {"perception": perception_task, "oracle": oracle_task}
+def denotation_task(cfg: DictConfig) -> dict:
+    from lsp_torch.evaluation.denotation import denotation_task as run
+
+    return run(cfg)
+
+
+TASKS: dict[str, Callable[[DictConfig], dict]] = {
+    "perception": perception_task,
+    "oracle": oracle_task,
+    "denotation": denotation_task,
+}
 
 
 def run_task(cfg: DictConfig) -> dict:

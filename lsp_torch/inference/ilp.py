@@ -22,7 +22,7 @@ reading: predicates are slots, so problems of one shape on one scene size compil
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 import scipy.sparse as sp
@@ -34,7 +34,7 @@ __all__ = ["ProblemKind", "LPStructure", "build_structure", "structure_key", "RE
 READINGS = ("literal", "relational", "soft")
 
 
-class ProblemKind(str, Enum):
+class ProblemKind(StrEnum):
     GOLD = "gold"
     LOSS = "loss"
     PREDICT = "predict"

@@ -11,7 +11,9 @@ Back ends (``conf/solver``):
 - ``naive``: a new cvxpy problem per solve (the benchmark's baseline).
 
 An LP answer is rounded; it counts as integral when rounding moved nothing, and the rounded point is kept when it
-is feasible and as good as the LP optimum; otherwise the exact MILP answers (``fallback``).
+is feasible and as good as the LP optimum. An interior-point answer on a face of optima (ties) is fractional
+where a vertex need not be, so simplex (HiGHS) is asked next; only then does the exact MILP answer
+(``fallback``).
 """
 
 from __future__ import annotations
@@ -110,6 +112,11 @@ class Solver:
         xr = np.round(x)
         integral = bool(np.abs(x - xr).max() < INTEGRALITY_TOL) and _feasible(s, xr, b_eq)
         fallback = False
+        if not integral and not (_feasible(s, xr, b_eq) and c @ xr <= c @ x + 1e-6) and self.name != "highs":
+            # An interior point on a face of optima is fractional where a vertex may not be: ask simplex first.
+            xv = _VERTEX._lp(s, c, b_eq)
+            if xv is not None:
+                xr = np.round(xv)
         if not integral and not (_feasible(s, xr, b_eq) and c @ xr <= c @ x + 1e-6):
             exact = _milp(s, c, b_eq)
             fallback = True
@@ -120,6 +127,19 @@ class Solver:
 
 
 def _milp(s: LPStructure, c: np.ndarray, b_eq: np.ndarray) -> np.ndarray | None:
+    """The exact ILP by HiGHS's branch and bound, on a model kept per structure (costs and bounds changed)."""
+    h = s.cache.get("milp_model")
+    if h is None:
+        h = _highs_model(s)
+        h.changeColsIntegrality(s.num_vars, np.arange(s.num_vars, dtype=np.int32),
+                                np.full(s.num_vars, highspy.HighsVarType.kInteger))  # fmt: skip
+        s.cache["milp_model"] = h
+    x = _highs_run(h, s, c, b_eq)
+    return None if x is None else np.round(x)
+
+
+def _milp_scipy(s: LPStructure, c: np.ndarray, b_eq: np.ndarray) -> np.ndarray | None:
+    """The same through scipy.optimize.milp (a new model per call): the reference in tests."""
     cons = []
     if s.A_ub.shape[0]:
         cons.append(LinearConstraint(s.A_ub, -np.inf, s.b_ub))
@@ -127,6 +147,40 @@ def _milp(s: LPStructure, c: np.ndarray, b_eq: np.ndarray) -> np.ndarray | None:
         cons.append(LinearConstraint(s.A_eq, b_eq, b_eq))
     res = milp(c, integrality=np.ones(s.num_vars), bounds=Bounds(s.lb, s.ub), constraints=cons)
     return np.round(res.x) if res.status == 0 and res.x is not None else None
+
+
+def _highs_model(s: LPStructure) -> highspy.Highs:
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    a = sp.vstack([s.A_ub, s.A_eq]).tocsc()
+    lp = highspy.HighsLp()
+    lp.num_col_ = s.num_vars
+    lp.num_row_ = a.shape[0]
+    lp.col_cost_ = np.zeros(s.num_vars)
+    lp.col_lower_ = s.lb
+    lp.col_upper_ = s.ub
+    lp.row_lower_ = np.r_[np.full(s.A_ub.shape[0], -highspy.kHighsInf), s.b_eq]
+    lp.row_upper_ = np.r_[s.b_ub, s.b_eq]
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.start_ = a.indptr
+    lp.a_matrix_.index_ = a.indices
+    lp.a_matrix_.value_ = a.data
+    h.passModel(lp)
+    return h
+
+
+def _highs_run(h: highspy.Highs, s: LPStructure, c: np.ndarray, b_eq: np.ndarray) -> np.ndarray | None:
+    h.changeColsCost(s.num_vars, np.arange(s.num_vars, dtype=np.int32), c)
+    if s.A_eq.shape[0]:
+        rows = np.arange(s.A_ub.shape[0], s.A_ub.shape[0] + s.A_eq.shape[0], dtype=np.int32)
+        h.changeRowsBounds(len(rows), rows, b_eq, b_eq)
+    h.run()
+    status = h.getModelStatus()
+    if status == highspy.HighsModelStatus.kOptimal:
+        return np.asarray(h.getSolution().col_value)
+    if status in (highspy.HighsModelStatus.kInfeasible, highspy.HighsModelStatus.kUnboundedOrInfeasible):
+        return None
+    return _milp_scipy(s, c, b_eq)
 
 
 class MilpSolver(Solver):
@@ -166,31 +220,58 @@ class ClarabelSolver(Solver):
         self.settings.tol_feas = tol
 
     def _compiled(self, s: LPStructure) -> dict:
+        """Compile once: cvxpy's conic form of the structure, and the affine maps from (c, b_eq) to Clarabel's
+        (q, b), read off cvxpy's parameter program so that a solve fills values without touching cvxpy."""
         got = s.cache.get(self.name)
-        if got is None:
-            prob, _, c, b = _cvxpy_problem(s)
-            data, _, _ = prob.get_problem_data(cp.CLARABEL)
-            got = {"param_prob": data["param_prob"], "dims": data["dims"], "c": c, "b": b, "solver": None}
-            s.cache[self.name] = got
+        if got is not None:
+            return got
+        prob, _, c, b = _cvxpy_problem(s)
+        data, _, _ = prob.get_problem_data(cp.CLARABEL)
+        pp = data["param_prob"]
+        m_eq = s.A_eq.shape[0]
+
+        def fill(cv: np.ndarray, bv: np.ndarray) -> tuple[np.ndarray, sp.csc_matrix, np.ndarray]:
+            values = {c.id: cv}
+            if b is not None:
+                values[b.id] = bv
+            q, _, neg_a, bb = pp.apply_parameters(values, keep_zeros=True)
+            return np.asarray(q), sp.csc_matrix(-neg_a), np.asarray(bb)
+
+        zeros_c, zeros_b = np.zeros(s.num_vars), np.zeros(m_eq)
+        q0, a, b0 = fill(zeros_c, zeros_b)
+        probe = np.random.default_rng(0).normal(size=s.num_vars)
+        q1, _, _ = fill(probe, zeros_b)
+        if not np.allclose(q1 - q0, probe):  # cvxpy kept x as is so far; if that ever changes, say so
+            raise RuntimeError("cvxpy's compiled objective is not the LP's cost vector")
+        b_map = np.zeros((len(b0), m_eq))
+        for k in range(m_eq):
+            unit = np.zeros(m_eq)
+            unit[k] = 1.0
+            b_map[:, k] = fill(zeros_c, unit)[2] - b0
+        dims = data["dims"]
+        cones = []
+        if dims.zero:
+            cones.append(clarabel.ZeroConeT(dims.zero))
+        if dims.nonneg:
+            cones.append(clarabel.NonnegativeConeT(dims.nonneg))
+        got = {"q0": q0, "A": a, "b0": b0, "b_map": sp.csr_matrix(b_map), "cones": cones, "solver": None, "b": None}
+        s.cache[self.name] = got
         return got
 
     def _lp(self, s: LPStructure, c: np.ndarray, b_eq: np.ndarray) -> np.ndarray | None:
         comp = self._compiled(s)
-        values = {comp["c"].id: c}
-        if comp["b"] is not None:
-            values[comp["b"].id] = b_eq
-        q, _, neg_a, b = comp["param_prob"].apply_parameters(values, keep_zeros=True)
+        q = comp["q0"] + c
+        b = comp["b0"] + comp["b_map"] @ b_eq
         if comp["solver"] is None:
-            dims = comp["dims"]
-            cones = []
-            if dims.zero:
-                cones.append(clarabel.ZeroConeT(dims.zero))
-            if dims.nonneg:
-                cones.append(clarabel.NonnegativeConeT(dims.nonneg))
-            a = sp.csc_matrix(-neg_a)
-            comp["solver"] = clarabel.DefaultSolver(sp.csc_matrix((len(q), len(q))), q, a, b, cones, self.settings)
+            n = len(q)
+            comp["solver"] = clarabel.DefaultSolver(
+                sp.csc_matrix((n, n)), q, comp["A"], b, comp["cones"], self.settings
+            )
+        elif comp["b"] is not None and np.array_equal(comp["b"], b):
+            comp["solver"].update(q=q)
         else:
             comp["solver"].update(q=q, b=b)
+        comp["b"] = b
         sol = comp["solver"].solve()
         status = str(sol.status)
         if "Infeasible" in status:
@@ -244,42 +325,15 @@ class HighsSolver(Solver):
 
     name = "highs"
 
-    def _model(self, s: LPStructure) -> highspy.Highs:
+    def _lp(self, s: LPStructure, c: np.ndarray, b_eq: np.ndarray) -> np.ndarray | None:
         h = s.cache.get(self.name)
         if h is None:
-            h = highspy.Highs()
-            h.setOptionValue("output_flag", False)
-            a = sp.vstack([s.A_ub, s.A_eq]).tocsc()
-            lp = highspy.HighsLp()
-            lp.num_col_ = s.num_vars
-            lp.num_row_ = a.shape[0]
-            lp.col_cost_ = np.zeros(s.num_vars)
-            lp.col_lower_ = s.lb
-            lp.col_upper_ = s.ub
-            lp.row_lower_ = np.r_[np.full(s.A_ub.shape[0], -highspy.kHighsInf), s.b_eq]
-            lp.row_upper_ = np.r_[s.b_ub, s.b_eq]
-            lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-            lp.a_matrix_.start_ = a.indptr
-            lp.a_matrix_.index_ = a.indices
-            lp.a_matrix_.value_ = a.data
-            h.passModel(lp)
+            h = _highs_model(s)
             s.cache[self.name] = h
-        return h
+        return _highs_run(h, s, c, b_eq)
 
-    def _lp(self, s: LPStructure, c: np.ndarray, b_eq: np.ndarray) -> np.ndarray | None:
-        h = self._model(s)
-        h.changeColsCost(s.num_vars, np.arange(s.num_vars, dtype=np.int32), c)
-        if s.A_eq.shape[0]:
-            rows = np.arange(s.A_ub.shape[0], s.A_ub.shape[0] + s.A_eq.shape[0], dtype=np.int32)
-            h.changeRowsBounds(len(rows), rows, b_eq, b_eq)
-        h.run()
-        status = h.getModelStatus()
-        if status == highspy.HighsModelStatus.kInfeasible:
-            return None
-        if status != highspy.HighsModelStatus.kOptimal:
-            return _milp(s, c, b_eq)
-        return np.asarray(h.getSolution().col_value)
 
+_VERTEX = HighsSolver()
 
 SOLVERS: dict[str, type[Solver]] = {
     "lp": ClarabelSolver,

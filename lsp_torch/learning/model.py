@@ -192,7 +192,9 @@ class LSPModel:
                 return best
         return None
 
-    def score_decision(self, d: Decision, parse_score: torch.Tensor, cat: torch.Tensor, rel: torch.Tensor) -> torch.Tensor:
+    def score_decision(
+        self, d: Decision, parse_score: torch.Tensor, cat: torch.Tensor, rel: torch.Tensor
+    ) -> torch.Tensor:
         """f(ℓ, t, z, Γ) of a decision as a torch expression of the parameters (for the subgradient).
 
         Up to a constant shared by all decisions on the scene: ``f_gnd`` sums over every predicate, and a

@@ -17,8 +17,16 @@ class Grounding(nn.Module):
     predicate on a scene, in two matrix products.
     """
 
-    def __init__(self, categories: Sequence[str], relations: Sequence[str], d_cat: int, d_rel: int,
-                 init_bias: float = 0.0, init_scale: float = 0.01, generator: torch.Generator | None = None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        categories: Sequence[str],
+        relations: Sequence[str],
+        d_cat: int,
+        d_rel: int,
+        init_bias: float = 0.0,
+        init_scale: float = 0.01,
+        generator: torch.Generator | None = None,
+    ) -> None:
         super().__init__()
         self.categories = list(categories)
         self.relations = list(relations)

@@ -31,7 +31,9 @@ SCALARS = {
 }
 
 
-def draw_denotation(image_bgr: np.ndarray, scene: PerceivedScene, predicted: Sequence[int], target: int | None) -> np.ndarray:
+def draw_denotation(
+    image_bgr: np.ndarray, scene: PerceivedScene, predicted: Sequence[int], target: int | None
+) -> np.ndarray:
     """The scene with every segment's box, the target's in blue and the predicted denotation in green (RGB)."""
     img = image_bgr.copy()
     for i, seg in enumerate(scene.segments):
@@ -89,7 +91,9 @@ class TensorBoardLogger:
             pred = np.flatnonzero(d.solution.root(d.structure) > 0.5).tolist() if d is not None else []
             img = draw_denotation(read_image(path), scene, pred, inst.target)
             self.writer.add_image(f"denotation/{n}_{inst.scene_id}", img, step, dataformats="HWC")
-            self.writer.add_text(f"denotation/{n}_{inst.scene_id}", f"{inst.text} → {pred} (target {inst.target})", step)
+            self.writer.add_text(
+                f"denotation/{n}_{inst.scene_id}", f"{inst.text} → {pred} (target {inst.target})", step
+            )
 
     def hparams(self, hparams: dict, metrics: dict[str, float]) -> None:
         self.writer.add_hparams(hparams, metrics, run_name=".")

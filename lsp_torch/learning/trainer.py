@@ -46,6 +46,7 @@ class TrainerSettings:
     seed: int = 0
     progress: bool = True
     eval_every: int = 1
+    eval_train_limit: int = 0  # training accuracy on at most this many instances (0: all)
 
 
 class EpochLogger(Protocol):
@@ -216,7 +217,8 @@ class Trainer:
                 "solves": float(stats.get("solves", 0)),
             }
             if s.eval_every and ((epoch + 1) % s.eval_every == 0 or epoch + 1 == s.epochs):
-                metrics["train_accuracy"] = evaluate_instances(model, train, features)["accuracy"]
+                sample = train[: s.eval_train_limit] if s.eval_train_limit else train
+                metrics["train_accuracy"] = evaluate_instances(model, sample, features)["accuracy"]
                 if held_out:
                     metrics["heldout_accuracy"] = evaluate_instances(model, held_out, features)["accuracy"]
             metrics["epoch_seconds"] = time.perf_counter() - t0

@@ -16,14 +16,24 @@ __all__ = ["Category", "Atomic", "Slash", "parse_category", "Rule", "RULES", "N"
 
 
 class Category:
-    """Base of syntactic categories."""
+    """Base of syntactic categories; equal when they print the same (the printed form is cached)."""
 
     @cached_property
     def text(self) -> str:
         return str(self)
 
+    @cached_property
+    def _hash(self) -> int:
+        return hash(self.text)
 
-@dataclass(frozen=True)
+    def __eq__(self, other: object) -> bool:
+        return self is other or (isinstance(other, Category) and self.text == other.text)
+
+    def __hash__(self) -> int:
+        return self._hash
+
+
+@dataclass(frozen=True, eq=False)
 class Atomic(Category):
     name: str
 
@@ -31,7 +41,7 @@ class Atomic(Category):
         return self.name
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Slash(Category):
     """``res/arg`` (argument to the right, ``forward``) or ``res\\arg`` (to the left)."""
 

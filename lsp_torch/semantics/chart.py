@@ -53,6 +53,13 @@ class Parse:
         return dict(self.features)
 
 
+def _by_category(items: list[_Item]) -> dict[Category, list[_Item]]:
+    out: dict[Category, list[_Item]] = {}
+    for it in items:
+        out.setdefault(it.category, []).append(it)
+    return out
+
+
 def entry_type(entry: LexEntry) -> str:
     """The feature shared by all entries of one kind (POS source and category), e.g. ``type:NOUN:N/N``."""
     return f"type:{entry.source}:{entry.category}"
@@ -88,6 +95,16 @@ class ChartParser:
         self.rules: list[Rule] = [RULES[r] for r in rules]
         self.beam = beam
         self._keep: Callable[[Category, Term], bool] | None = None
+        # Meanings of combinations already built (terms are immutable), shared by every parse of this parser:
+        # re-parsing a training set under new weights rebuilds nothing.
+        self._memo: dict[tuple, Term] = {}
+        self._categories: dict[tuple[str, Category, Category], Category | None] = {}
+
+    def _category(self, rule: Rule, lc: Category, rc: Category) -> Category | None:
+        key = (rule.name, lc, rc)
+        if key not in self._categories:
+            self._categories[key] = rule.category(lc, rc)
+        return self._categories[key]
 
     def parse(
         self,
@@ -103,6 +120,10 @@ class ChartParser:
         if n == 0:
             return []
         chart: dict[tuple[int, int], list[_Item]] = {}
+        groups: dict[tuple[int, int], dict[Category, list[_Item]]] = {}
+        rule_bonus = {r.name: w.get(f"rule:{r.name}", 0.0) for r in self.rules}
+        if len(self._memo) > 500_000:
+            self._memo.clear()
         for i, tok in enumerate(tokens):
             items = [
                 _Item(e.category, e.term, w.get(f"lex:{e.id}", 0.0) + w.get(entry_type(e), 0.0), "lex", entry=e,
@@ -110,6 +131,7 @@ class ChartParser:
                 for e in self.lexicon.lookup(tok)
             ]  # fmt: skip
             chart[(i, i + 1)] = self._prune(items)
+            groups[(i, i + 1)] = _by_category(chart[(i, i + 1)])
         skip_cost = [
             (w.get(SKIP, 0.0) + w.get(f"{SKIP}:{t.pos}", 0.0)) if self.lexicon.skippable(t) else None for t in tokens
         ]
@@ -120,13 +142,18 @@ class ChartParser:
                 # until the cell holds ``beam`` distinct (category, meaning) items.
                 cands: list[tuple[float, int, Category, Rule | None, _Item, _Item | None, int]] = []
                 for m in range(i + 1, j):
-                    for left in chart[(i, m)]:
-                        for right in chart[(m, j)]:
+                    lefts, rights = groups[(i, m)], groups[(m, j)]
+                    for lc, litems in lefts.items():
+                        for rc, ritems in rights.items():
                             for rule in self.rules:
-                                cat = rule.category(left.category, right.category)
-                                if cat is not None:
-                                    score = left.score + right.score + w.get(f"rule:{rule.name}", 0.0)
-                                    cands.append((score, len(cands), cat, rule, left, right, -1))
+                                cat = self._category(rule, lc, rc)
+                                if cat is None:
+                                    continue
+                                bonus = rule_bonus[rule.name]
+                                for left in litems:
+                                    for right in ritems:
+                                        cands.append((left.score + right.score + bonus, len(cands), cat, rule, left,
+                                                      right, -1))  # fmt: skip
                 # Skip the first or the last word of the span.
                 for skip_at, inner in ((i, (i + 1, j)), (j - 1, (i, j - 1))):
                     cost = skip_cost[skip_at]
@@ -135,6 +162,7 @@ class ChartParser:
                             cands.append((it.score + cost, len(cands), it.category, None, it, None, skip_at))
                 cands.sort(key=lambda c: (-c[0], c[1]))
                 chart[(i, j)] = self._fill(cands, tokens, (i, j))
+                groups[(i, j)] = _by_category(chart[(i, j)])
         roots = [it for it in chart[(0, n)] if it.category == N]
         best: dict[Term, _Item] = {}
         for it in sorted(roots, key=lambda x: -x.score):
@@ -167,7 +195,11 @@ class ChartParser:
                     cat, term, score, "skip", children=(left,), skipped=tokens[skip_at], span=(skip_at, skip_at + 1)
                 )
             else:
-                term = rule.meaning(left.category, left.term, right.category, right.term)
+                mkey = (rule.name, left.category, left.term, right.category, right.term)
+                term = self._memo.get(mkey)
+                if term is None:
+                    term = rule.meaning(left.category, left.term, right.category, right.term)
+                    self._memo[mkey] = term
                 item = _Item(cat, term, score, rule.name, children=(left, right), span=span)
             key = (cat, term.key)
             if key in seen:

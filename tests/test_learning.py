@@ -1,0 +1,147 @@
+"""Learning on a tiny synthetic world: subgradients, learnability, presupposition fallbacks, resume."""
+
+import numpy as np
+import pytest
+import torch
+
+from lsp_torch.inference.ilp import ProblemKind
+from lsp_torch.learning.data import Instance
+from lsp_torch.learning.model import LSPModel, ModelSettings
+from lsp_torch.learning.normalizer import FeatureNormalizer
+from lsp_torch.learning.trainer import Trainer, TrainerSettings, evaluate_instances, hinge_terms
+from lsp_torch.perception.features import SceneFeatures
+from lsp_torch.semantics.lexicon import induce_lexicon
+from lsp_torch.semantics.tokens import tokenize
+
+COLOURS = ["red", "blue", "green"]
+SHAPES = ["ball", "cube"]
+
+
+def _scene(objects: list[tuple[str, str]], rng: np.random.Generator) -> SceneFeatures:
+    """Segments described by one-hot colour and shape features plus noise; relations from x positions."""
+    E = len(objects)
+    cat = np.zeros((E, 8))
+    for e, (c, s) in enumerate(objects):
+        cat[e, COLOURS.index(c)] = 1.0
+        cat[e, 3 + SHAPES.index(s)] = 1.0
+    cat[:, 5:] = rng.normal(size=(E, 3)) * 0.1
+    x = np.arange(E, dtype=float)
+    rel = np.zeros((E, E, 2))
+    rel[:, :, 0] = np.sign(x[None, :] - x[:, None])  # first left of second: +1
+    rel[:, :, 1] = rng.normal(size=(E, E)) * 0.1
+    rel[np.arange(E), np.arange(E)] = 0.0
+    boxes = torch.tensor([[10.0 * e, 0, 10, 10] for e in range(E)])
+    return SceneFeatures(torch.tensor(cat, dtype=torch.float32), torch.tensor(rel, dtype=torch.float32), boxes,
+                         (100, 100), {"hog": slice(0, 3), "color": slice(3, 5), "geometry": slice(5, 8)})  # fmt: skip
+
+
+def _world(n_scenes: int = 12, seed: int = 0) -> tuple[dict[str, SceneFeatures], list[Instance]]:
+    rng = np.random.default_rng(seed)
+    scenes, instances = {}, []
+    for k in range(n_scenes):
+        objs = [(str(rng.choice(COLOURS)), str(rng.choice(SHAPES))) for _ in range(3)]
+        while len(set(objs)) < 3:
+            objs = [(str(rng.choice(COLOURS)), str(rng.choice(SHAPES))) for _ in range(3)]
+        sid = str(k)
+        scenes[sid] = _scene(objs, rng)
+        t = int(rng.integers(3))
+        text = f"{objs[t][0]} {objs[t][1]}"
+        gold = np.zeros(3, dtype=bool)
+        gold[t] = True
+        instances.append(Instance(text, tokenize(text), sid, gold, t, 1, False, (k,)))
+    return scenes, instances
+
+
+def _model(instances: list[Instance], scenes: dict[str, SceneFeatures], determiners: str = "lsp",
+           **kw) -> LSPModel:  # fmt: skip
+    lex = induce_lexicon([i.text for i in instances] + ["the red ball left of the blue cube"], determiners)
+    norm = FeatureNormalizer.fit(scenes.values())
+    return LSPModel(lex, norm, 8, 2, ModelSettings(determiners=determiners, **kw), "lp", seed=0, init_scale=0.1)
+
+
+def test_subgradient_matches_finite_differences_of_the_hinge():
+    scenes, instances = _world(3, seed=1)
+    model = _model(instances, scenes)
+    inst = instances[0]
+    cands = model.candidates(inst.tokens, 4)
+
+    def hinge() -> torch.Tensor:
+        cat, rel = model.scene_scores(scenes[inst.scene_id])
+        h = hinge_terms(model, inst, cands, cat, rel, {})
+        assert h is not None
+        return h
+
+    h = hinge()
+    assert float(h.detach()) > 0
+    h.backward()
+    w = model.grounding.cat_weight
+    grad = w.grad.clone()
+    eps = 1e-3  # the hinge is piecewise linear: exact away from kinks, float32 round-off aside
+    rng = np.random.default_rng(0)
+    checked = 0
+    with torch.no_grad():
+        for _ in range(12):
+            i, j = int(rng.integers(w.shape[0])), int(rng.integers(w.shape[1]))
+            w[i, j] += eps
+            up = float(hinge())
+            w[i, j] -= 2 * eps
+            down = float(hinge())
+            w[i, j] += eps
+            assert (up - down) / (2 * eps) == pytest.approx(float(grad[i, j]), abs=1e-3)
+            checked += 1
+    assert checked == 12 and grad.abs().sum() > 0
+
+
+@pytest.mark.parametrize("determiners", ["lsp", "lsp_det"])
+def test_tiny_learnable_problem_reaches_full_training_accuracy(determiners):
+    scenes, instances = _world(12)
+    model = _model(instances, scenes, determiners)
+    before = evaluate_instances(model, instances, scenes)["accuracy"]
+    Trainer(model, TrainerSettings(epochs=15, lr=0.3, l2=1e-3, progress=False, eval_every=0)).fit(instances, scenes)
+    after = evaluate_instances(model, instances, scenes)["accuracy"]
+    assert after == 1.0 and before < 1.0
+
+
+def test_unsatisfiable_presupposition_is_relaxed_and_counted():
+    scenes, instances = _world(3)
+    model = _model(instances, scenes, "lsp_det")
+    inst = instances[0]
+    text = "the " + inst.text
+    cands = model.candidates(tokenize(text), 4)
+    assert any(c.graph.marked for c in cands)
+    cat, rel = (t.detach().numpy().astype(float) for t in model.scene_scores(scenes[inst.scene_id]))
+    two = np.array([True, True, False])  # "the red ball" cannot denote two segments
+    stats: dict = {}
+    ps = np.zeros(len(cands))
+    d = model.decide(cands, ps, cat, rel, ProblemKind.GOLD, two, stats)
+    assert d is not None and d.relaxed and stats["relaxed"] == 1 and stats["infeasible"] >= 1
+    assert (d.solution.root(d.structure) == two).all()
+
+
+def test_resume_equals_uninterrupted(tmp_path):
+    scenes, instances = _world(8)
+    settings = TrainerSettings(epochs=3, progress=False, eval_every=0)
+    straight = _model(instances, scenes)
+    Trainer(straight, settings).fit(instances, scenes)
+
+    first = _model(instances, scenes)
+    Trainer(first, TrainerSettings(epochs=2, progress=False, eval_every=0), checkpoint_dir=tmp_path).fit(
+        instances, scenes
+    )
+    resumed = _model(instances, scenes)  # a fresh process would rebuild the model the same way
+    trainer = Trainer(resumed, settings, checkpoint_dir=tmp_path)
+    assert trainer.resume() and trainer.start_epoch == 2
+    trainer.fit(instances, scenes)
+    for a, b in zip(straight.parameters(), resumed.parameters(), strict=True):
+        assert torch.allclose(a, b, atol=1e-6)
+    assert len(trainer.history) == 3
+
+
+def test_model_state_round_trip():
+    scenes, instances = _world(4)
+    model = _model(instances, scenes, "lsp_det")
+    Trainer(model, TrainerSettings(epochs=1, progress=False, eval_every=0)).fit(instances, scenes)
+    back = LSPModel.from_state_dict(model.state_dict())
+    a = evaluate_instances(model, instances, scenes)["predictions"]
+    b = evaluate_instances(back, instances, scenes)["predictions"]
+    assert a == b

@@ -1,0 +1,114 @@
+"""Every training config composes and runs a fast epoch on a small corpus in the GRE3D3 layout; TensorBoard
+event files hold the scalars, text, images and hparams."""
+
+import csv
+import io
+import json
+import os
+import shutil
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+from lsp_torch.config import PROJECT_ROOT
+from lsp_torch.experiment import train
+
+CONF = str(PROJECT_ROOT / "conf")
+GROUPS = {
+    "model": ["lsp", "lsp_det", "lsp_det_relational", "lsp_det_soft"],
+    "solver": ["lp", "cvxpy", "highs", "milp"],
+    "segmentation": ["auto", "oracle"],
+    "trainer": ["default", "fast"],
+    "logger": ["tensorboard", "none"],
+    "experiment": ["oracle_boxes", "by_participant", "smoke"],
+}
+
+
+@pytest.fixture(scope="module")
+def small_corpus(tmp_path_factory, gre3d3_root) -> Path:
+    """Four scene groups of GRE3D3 with twelve descriptions each."""
+    root = tmp_path_factory.mktemp("small")
+    scenes = json.loads((gre3d3_root / "scenes.json").read_text())
+    keep = {"1", "11", "2", "12", "3", "13", "4", "14"}
+    scenes["scenes"] = {k: v for k, v in scenes["scenes"].items() if k in keep}
+    (root / "scenes.json").write_text(json.dumps(scenes))
+    os.symlink(gre3d3_root / "stimuli_clean", root / "stimuli_clean")
+    os.symlink(gre3d3_root / "stimuli", root / "stimuli")
+    text = (gre3d3_root / "descriptions.csv").read_bytes().decode("latin-1").replace("\r", "\n")
+    rows = list(csv.reader(io.StringIO(text)))
+    per_scene: dict[str, int] = {}
+    out = [rows[0]]
+    for r in rows[1:]:
+        if r and r[1] in keep and per_scene.get(r[1], 0) < 6:
+            per_scene[r[1]] = per_scene.get(r[1], 0) + 1
+            out.append(r)
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\r").writerows(out)
+    (root / "descriptions.csv").write_bytes(buf.getvalue().encode("latin-1"))
+    return root
+
+
+def _cfg(overrides: list[str]):  # type: ignore[no-untyped-def]
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        return compose("train", overrides=overrides)
+
+
+@pytest.mark.parametrize("group,option", [(g, o) for g, opts in GROUPS.items() for o in opts])
+def test_every_config_composes(group, option):
+    cfg = _cfg([f"{group}={option}"])
+    assert cfg.model.name and cfg.solver.name and cfg.trainer.epochs >= 1
+
+
+def test_hparams_search_composes():
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        cfg = compose("train", overrides=["hparams_search=optuna"], return_hydra_config=True)
+    assert "trainer.lr" in cfg.hydra.sweeper.params
+
+
+@pytest.mark.parametrize("model", GROUPS["model"])
+def test_every_model_runs_a_fast_epoch(model, small_corpus, tmp_path):
+    cfg = _cfg([f"model={model}", "trainer=fast", "folds=2", "fold_subset=[0]", f"data.root={small_corpus}",
+                "logger=none", f"paths.cache_dir={tmp_path / 'cache'}"])  # fmt: skip
+    m = train(cfg, tmp_path / "run")
+    assert 0.0 <= m["accuracy"] <= 1.0 and m["examples"] > 0
+    assert (tmp_path / "run" / "fold0" / "model.pt").is_file()
+    assert json.loads((tmp_path / "run" / "metrics.json").read_text())["model"] == model
+
+
+@pytest.mark.parametrize("solver", ["cvxpy", "highs", "milp"])
+def test_other_solvers_run_a_fast_epoch(solver, small_corpus, tmp_path):
+    cfg = _cfg([f"solver={solver}", "trainer=fast", "folds=2", "fold_subset=[0]", f"data.root={small_corpus}",
+                "logger=none", f"paths.cache_dir={tmp_path / 'cache'}", "model.k_train=2",
+                "model.k_test=2"])  # fmt: skip
+    assert 0.0 <= train(cfg, tmp_path / "run")["accuracy"] <= 1.0
+
+
+def test_tensorboard_events_hold_scalars_text_images_and_hparams(small_corpus, tmp_path):
+    cfg = _cfg(["trainer=fast", "trainer.eval_every=1", "folds=2", "fold_subset=[0]", f"data.root={small_corpus}",
+                "logger.images=2", f"paths.cache_dir={tmp_path / 'cache'}"])  # fmt: skip
+    train(cfg, tmp_path / "run")
+    fold = EventAccumulator(str(tmp_path / "run" / "tensorboard" / "fold0"), size_guidance={"images": 0})
+    fold.Reload()
+    tags = fold.Tags()
+    for tag in ("loss/hinge", "accuracy/train", "accuracy/heldout", "inference/lp_integral_rate",
+                "inference/presupposition_relaxed", "inference/solve_seconds"):  # fmt: skip
+        assert tag in tags["scalars"], tag
+    assert tags["images"] and any("parses" in t for t in tags["tensors"])
+    run = EventAccumulator(str(tmp_path / "run" / "tensorboard"))
+    run.Reload()
+    plugins = run.PluginTagToContent("hparams")
+    assert plugins, "no hparams summary"
+    assert any(t.startswith("hparam/accuracy") for t in run.Tags()["scalars"])
+
+
+def test_resume_continues_after_interruption(small_corpus, tmp_path):
+    base = ["trainer.epochs=2", "trainer.eval_every=0", "trainer.progress=false", "folds=2", "fold_subset=[0]",
+            f"data.root={small_corpus}", "logger=none", f"paths.cache_dir={tmp_path / 'cache'}"]  # fmt: skip
+    full = train(_cfg(base), tmp_path / "full")
+    train(_cfg([*base, "trainer.epochs=1"]), tmp_path / "cut")
+    (tmp_path / "cut" / "fold0" / "model.pt").unlink()  # as if killed before the fold finished
+    resumed = train(_cfg([*base, "trainer.resume=true"]), tmp_path / "cut")
+    assert resumed["accuracy"] == full["accuracy"]
+    shutil.rmtree(tmp_path / "full")
