@@ -8,7 +8,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-$(shell cksum pyproject.toml | cut -d' ' -f1)
 OUT ?= outputs
 
-.PHONY: setup run test test-fast lint clean
+.PHONY: setup run tables bench test test-fast lint clean
 
 $(STAMP): pyproject.toml
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "need $(PYTHON) (Python 3.11: the CPU torch wheel is for 3.11)"; exit 1; }
@@ -23,6 +23,15 @@ setup: $(STAMP)
 run: setup
 	$(PY) evaluate.py task=perception data=gre3d3 report_path=$(OUT)/perception.json
 	$(PY) evaluate.py task=oracle data=gre3d3 report_path=$(OUT)/oracle.json
+	$(PY) train.py data=gre3d3 run_dir=$(OUT)/train/lsp_det trainer.progress=false
+
+# Tables I and II (trains the four model variants on first use; about 15 minutes on 2 cores)
+tables: setup
+	$(PY) evaluate.py task=denotation data=gre3d3 run_dir=$(OUT)/denotation report_path=$(OUT)/denotation.json
+
+bench: setup
+	$(PY) benchmarks/inference.py --out $(OUT)/bench_inference.json
+	$(PY) benchmarks/train_cv.py --out $(OUT)/bench_train_cv.json
 
 test: setup
 	$(PY) -m pytest

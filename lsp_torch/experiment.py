@@ -92,7 +92,8 @@ def _build_model(cfg: DictConfig, corpus: Corpus, fold: Fold, perceived: dict[st
     lexicon = induce_lexicon([corpus.examples[i].text for i in fold.train], settings.determiners,
                              float(cfg.parser.min_tag_share))  # fmt: skip
     train_scenes = sorted({corpus.examples[i].scene_id for i in fold.train})
-    normalizer = FeatureNormalizer.fit([perceived[s].features for s in train_scenes])
+    powers = dict(OmegaConf.to_container(cfg.model.block_power)) if cfg.model.get("block_power") else None
+    normalizer = FeatureNormalizer.fit([perceived[s].features for s in train_scenes], powers)  # type: ignore[arg-type]
     any_scene = next(iter(perceived.values())).features
     return LSPModel(
         lexicon,

@@ -6,3 +6,7 @@ one_object: true   # predict the highest-scoring denotation of exactly one objec
 k_train: 6         # parses per utterance in training
 k_test: 6
 init_scale: 0.01
+block_power:       # category feature blocks scaled by width ** -power after standardisation
+  hog: 0.5
+  color: 0.5
+  geometry: 0.5

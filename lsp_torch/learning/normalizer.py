@@ -1,6 +1,8 @@
 """Feature normalisation fitted on training scenes: each dimension standardised, then each category block
-(HOG, colour, geometry) scaled to unit total variance so that a 324-d HOG does not drown a 14-d geometry block
-(DESIGN.md: standardising HOG next to a colour histogram dropped colour accuracy from 1.00 to 0.57)."""
+scaled by ``d ** -power`` (``d`` its width): power 0.5 gives the block unit total variance, so a 324-d HOG does
+not drown the colour histogram (DESIGN.md: standardising HOG next to a colour histogram dropped colour accuracy
+from 1.00 to 0.57); power 0 leaves each dimension at unit variance, which keeps one colour bin cheap to use
+under an L2 penalty. The powers per block are settings (``conf/features``)."""
 
 from __future__ import annotations
 
@@ -21,7 +23,9 @@ class FeatureNormalizer:
         self.rel_mean, self.rel_scale = rel_mean, rel_scale
 
     @classmethod
-    def fit(cls, scenes: Iterable[SceneFeatures], eps: float = 1e-6) -> FeatureNormalizer:
+    def fit(
+        cls, scenes: Iterable[SceneFeatures], block_power: dict[str, float] | None = None, eps: float = 1e-6
+    ) -> FeatureNormalizer:
         scenes = list(scenes)
         if not scenes:
             raise ValueError("cannot fit feature normalisation on no scenes")
@@ -29,8 +33,9 @@ class FeatureNormalizer:
         rel = torch.cat([s.rel[~torch.eye(s.num_segments, dtype=torch.bool)] for s in scenes])
         cat_mean, cat_std = cat.mean(0), cat.std(0).clamp_min(eps)
         scale = 1.0 / cat_std
-        for block in scenes[0].cat_blocks.values():
-            scale[block] /= (block.stop - block.start) ** 0.5
+        powers = block_power or {}
+        for name, block in scenes[0].cat_blocks.items():
+            scale[block] /= (block.stop - block.start) ** float(powers.get(name, 0.5))
         live = cat.std(0) > eps  # constant dimensions carry nothing
         scale = torch.where(live, scale, torch.zeros_like(scale))
         rel_mean, rel_std = rel.mean(0), rel.std(0).clamp_min(eps)
