@@ -8,5 +8,5 @@ k_test: 6
 init_scale: 0.01
 block_power:       # category feature blocks scaled by width ** -power after standardisation
   hog: 0.5
-  color: 0.5
-  geometry: 0.5
+  color: 0.0
+  geometry: 0.0
