@@ -29,5 +29,8 @@ hydra:
     subdir: ${hydra.job.override_dirname}
   job:
     chdir: false
+    config:
+      override_dirname:
+        exclude_keys: [data.root, paths.cache_dir, paths.output_dir, run_dir, n_jobs, trainer.progress]
   launcher:
     n_jobs: 2

@@ -71,3 +71,7 @@ def test_oracle_mode_uses_annotated_boxes(gre3d3):
     p = Perceiver(mode="oracle")(scene)
     assert [s.box for s in p.segments] == [o.bbox for o in scene.objects]
     assert p.object_segment == {o.id: i for i, o in enumerate(scene.objects)}
+    for seg in p.segments:  # the object's own pixels, inside its annotated box
+        x, y, w, h = seg.box
+        assert seg.mask is not None and not seg.mask[:, : max(x - 1, 0)].any()
+        assert 0.4 * w * h < seg.mask.sum() <= w * h

@@ -112,3 +112,21 @@ def test_resume_continues_after_interruption(small_corpus, tmp_path):
     resumed = train(_cfg([*base, "trainer.resume=true"]), tmp_path / "cut")
     assert resumed["accuracy"] == full["accuracy"]
     shutil.rmtree(tmp_path / "full")
+
+
+@pytest.mark.slow
+def test_sweep_runs_through_the_joblib_launcher(small_corpus, tmp_path):
+    import subprocess
+    import sys
+
+    run = subprocess.run(
+        [sys.executable, "train.py", "-m", "model=lsp,lsp_det", "trainer=fast", "folds=2", "fold_subset=[0]",
+         "n_jobs=1", "logger=none", f"data.root={small_corpus}", f"paths.cache_dir={tmp_path / 'cache'}",
+         f"hydra.sweep.dir={tmp_path / 'multirun'}"],
+        cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900,
+    )  # fmt: skip
+    assert run.returncode == 0, run.stderr[-2000:]
+    metrics = sorted((tmp_path / "multirun").glob("*/metrics.json"))
+    assert len(metrics) == 2
+    assert {json.loads(m.read_text())["model"] for m in metrics} == {"lsp", "lsp_det"}
+    assert "joblib" in (tmp_path / "multirun" / "multirun.yaml").read_text()

@@ -24,7 +24,7 @@ from lsp_torch.perception.segmentation import Segment, SegmentationParams, oracl
 __all__ = ["PerceivedScene", "Perceiver", "read_image", "SEGMENTATION_MODES"]
 
 SEGMENTATION_MODES = ("auto", "oracle")
-CACHE_VERSION = 1
+CACHE_VERSION = 2
 
 
 @dataclass
@@ -115,7 +115,7 @@ class Perceiver:
         else:
             image = read_image(scene.clean_image)
             if self.mode == "oracle":
-                segments = oracle_segments(scene)
+                segments = oracle_segments(scene, image, self.segmentation, self.match_iou)
             else:
                 segments = segment_rgb(image, self.segmentation)
             feats = scene_features(image, segments, self.features)

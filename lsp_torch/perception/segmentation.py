@@ -142,12 +142,28 @@ def segment_rgb(image_bgr: np.ndarray, params: SegmentationParams | None = None)
     return sorted(segments, key=lambda s: (s.box[0] + s.box[2] / 2, s.box[1]))
 
 
-def oracle_segments(scene: Scene) -> list[Segment]:
-    """The annotated boxes as segments (masks are the boxes), in annotation order."""
+def oracle_segments(scene: Scene, image_bgr: np.ndarray | None = None, params: SegmentationParams | None = None,
+                    match_iou: float = 0.5) -> list[Segment]:  # fmt: skip
+    """The annotated boxes as segments, in annotation order.
+
+    The box is the annotation's; the pixels inside it that belong to the object (which the colour histogram and
+    HOG read) come from the automatic segment matching the box, clipped to it, when there is one (IoU ≥
+    ``match_iou``), else the whole box. Without the image, every mask is the whole box.
+    """
+    from lsp_torch.perception.boxes import match_boxes
+
+    auto = segment_rgb(image_bgr, params) if image_bgr is not None else []
+    matched = match_boxes([o.bbox for o in scene.objects], [s.box for s in auto], match_iou)
+    h_img, w_img = (image_bgr.shape[:2] if image_bgr is not None else (scene.height, scene.width))
     segs = []
-    for obj in scene.objects:
+    for i, obj in enumerate(scene.objects):
         x, y, w, h = obj.bbox
-        mask = np.zeros((scene.height, scene.width), dtype=bool)
-        mask[max(y, 0) : y + h, max(x, 0) : x + w] = True
+        box = np.zeros((h_img, w_img), dtype=bool)
+        box[max(y, 0) : y + h, max(x, 0) : x + w] = True
+        mask = box
+        if i in matched and auto[matched[i]].mask is not None:
+            clipped = auto[matched[i]].mask & box
+            if clipped.any():
+                mask = clipped
         segs.append(Segment(box=(x, y, w, h), mask=mask, source=obj.id))
     return segs
