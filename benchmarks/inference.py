@@ -93,6 +93,8 @@ def main() -> None:
     report = {
         "speedup_vs_naive": ms["naive"] / ms["lp"],
         "ratio_to_floor": ms["lp"] / ms["highs"],
+        "speedup_vs_naive_median": med["naive"] / med["lp"],
+        "ratio_to_floor_median": med["lp"] / med["highs"],
         "lp_matches_milp": matches / max(total, 1),
         "integral_rate": integral / max(total, 1),
         "ms_per_problem": ms,
@@ -104,8 +106,9 @@ def main() -> None:
     print(f"{len(probs)} structures from GRE3D3 parses, {total} timed solves per solver")
     for n in names:
         print(f"  {n:<6} mean {ms[n]:7.3f} ms   median {med[n]:7.3f} ms")
-    print(f"  default path (lp) vs naive: {report['speedup_vs_naive']:.1f}x faster; vs highspy floor: "
-          f"{report['ratio_to_floor']:.2f}x")  # fmt: skip
+    print(f"  default path (lp) vs naive: {report['speedup_vs_naive']:.1f}x faster in the mean, "
+          f"{report['speedup_vs_naive_median']:.1f}x in the median; vs highspy floor: {report['ratio_to_floor']:.2f}x "
+          f"(median {report['ratio_to_floor_median']:.2f}x)")  # fmt: skip
     print(f"  LP integral: {report['integral_rate']:.3f}; reaches the MILP optimum: {report['lp_matches_milp']:.3f}")
     if args.out:
         atomic_write_json(args.out, report)
