@@ -1,4 +1,4 @@
-# python evaluate.py task=perception|oracle|denotation data=gre3d3 report_path=F
+# python evaluate.py task=perception|oracle|denotation|generation data=gre3d3 report_path=F
 defaults:
   - _self_
   - paths: default
@@ -10,6 +10,7 @@ defaults:
   - solver: lp
   - trainer: default
   - logger: tensorboard
+  - generation: default
   - task: perception
 
 seed: 0
@@ -17,7 +18,7 @@ report_path: null  # JSON report; relative paths are taken from where the comman
 split: scene       # task=denotation: held-out scene groups, or participant
 folds: 5
 n_jobs: 2
-run_dir: null      # task=denotation: trained runs, one folder per model variant (trained first when missing)
+run_dir: null      # task=denotation|generation: trained runs, one folder per model variant (trained first when missing)
 
 hydra:
   run:

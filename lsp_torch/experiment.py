@@ -65,7 +65,7 @@ def trainer_settings(cfg: DictConfig) -> TrainerSettings:
     return TrainerSettings(
         epochs=int(t.epochs), batch_size=int(t.batch_size), lr=float(t.lr), l2=float(t.l2), optimizer=t.optimizer,
         reparse_every=int(t.reparse_every), seed=int(cfg.seed), progress=bool(t.progress), eval_every=int(t.eval_every),
-        eval_train_limit=int(t.get("eval_train_limit", 0)),
+        eval_train_limit=int(t.get("eval_train_limit", 0)), average=bool(t.get("average", False)),
     )  # fmt: skip
 
 
@@ -90,7 +90,7 @@ def prepare(cfg: DictConfig) -> tuple[Corpus, dict[str, PerceivedScene], list[Fo
 def _build_model(cfg: DictConfig, corpus: Corpus, fold: Fold, perceived: dict[str, PerceivedScene]) -> LSPModel:
     settings = model_settings(cfg)
     lexicon = induce_lexicon([corpus.examples[i].text for i in fold.train], settings.determiners,
-                             float(cfg.parser.min_tag_share))  # fmt: skip
+                             float(cfg.parser.min_tag_share), tuple(cfg.parser.noun_categories))  # fmt: skip
     train_scenes = sorted({corpus.examples[i].scene_id for i in fold.train})
     powers = dict(OmegaConf.to_container(cfg.model.block_power)) if cfg.model.get("block_power") else None
     normalizer = FeatureNormalizer.fit([perceived[s].features for s in train_scenes], powers)  # type: ignore[arg-type]

@@ -1,12 +1,8 @@
 """Every training config composes and runs a fast epoch on a small corpus in the GRE3D3 layout; TensorBoard
 event files hold the scalars, text, images and hparams."""
 
-import csv
-import io
 import json
-import os
 import shutil
-from pathlib import Path
 
 import pytest
 from hydra import compose, initialize_config_dir
@@ -24,30 +20,6 @@ GROUPS = {
     "logger": ["tensorboard", "none"],
     "experiment": ["oracle_boxes", "by_participant", "smoke"],
 }
-
-
-@pytest.fixture(scope="module")
-def small_corpus(tmp_path_factory, gre3d3_root) -> Path:
-    """Four scene groups of GRE3D3 with twelve descriptions each."""
-    root = tmp_path_factory.mktemp("small")
-    scenes = json.loads((gre3d3_root / "scenes.json").read_text())
-    keep = {"1", "11", "2", "12", "3", "13", "4", "14"}
-    scenes["scenes"] = {k: v for k, v in scenes["scenes"].items() if k in keep}
-    (root / "scenes.json").write_text(json.dumps(scenes))
-    os.symlink(gre3d3_root / "stimuli_clean", root / "stimuli_clean")
-    os.symlink(gre3d3_root / "stimuli", root / "stimuli")
-    text = (gre3d3_root / "descriptions.csv").read_bytes().decode("latin-1").replace("\r", "\n")
-    rows = list(csv.reader(io.StringIO(text)))
-    per_scene: dict[str, int] = {}
-    out = [rows[0]]
-    for r in rows[1:]:
-        if r and r[1] in keep and per_scene.get(r[1], 0) < 6:
-            per_scene[r[1]] = per_scene.get(r[1], 0) + 1
-            out.append(r)
-    buf = io.StringIO()
-    csv.writer(buf, lineterminator="\r").writerows(out)
-    (root / "descriptions.csv").write_bytes(buf.getvalue().encode("latin-1"))
-    return root
 
 
 def _cfg(overrides: list[str]):  # type: ignore[no-untyped-def]

@@ -6,6 +6,7 @@ optimizer: adagrad   # sgd | adagrad | adam
 reparse_every: 1     # re-run the chart with the current parse weights every n epochs
 eval_every: 1        # held-out and training accuracy every n epochs (0: only at the end of a fold)
 eval_train_limit: 100  # training accuracy on the first n training instances (0: all)
+average: false       # keep the running average of the parameters over all steps (averaged subgradient)
 resume: false        # continue an interrupted run from its last checkpoint
 retrain: false       # train again even where a fold's finished model exists
 progress: true

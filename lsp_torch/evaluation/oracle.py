@@ -20,7 +20,7 @@ from lsp_torch.evaluation.gold import GoldLexicon, gold_kb
 from lsp_torch.semantics.ccg import Category, N
 from lsp_torch.semantics.chart import ChartParser
 from lsp_torch.semantics.graph import BoolKB, CompileError, compile_graph, evaluate, evaluate_choices
-from lsp_torch.semantics.lexicon import Lexicon, induce_lexicon
+from lsp_torch.semantics.lexicon import NOUN_CATEGORIES, Lexicon, induce_lexicon
 from lsp_torch.semantics.logic import Term
 from lsp_torch.semantics.tokens import tokenize_many
 
@@ -96,11 +96,12 @@ def oracle_check(
     rules: tuple[str, ...] = ("forward_application", "backward_application"),
     prune: bool = True,
     min_tag_share: float = 0.2,
+    noun_categories: tuple[str, ...] = NOUN_CATEGORIES,
 ) -> OracleResult:
     """Run the oracle checks over every description of ``corpus``."""
     texts = [e.text for e in corpus.examples]
     tokens = tokenize_many(texts)
-    lex = {mode: induce_lexicon(texts, mode, min_tag_share) for mode in ("lsp", "lsp_det")}
+    lex = {mode: induce_lexicon(texts, mode, min_tag_share, noun_categories) for mode in ("lsp", "lsp_det")}
     kbs = {mode: _kbs(corpus, lex[mode], gold) for mode in lex}
     parsers = {mode: ChartParser(lex[mode], rules=rules, beam=beam) for mode in lex}
     covered = correct = correct_rel = n_rel = correct_det = correct_det_rr = 0

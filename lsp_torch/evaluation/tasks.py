@@ -34,6 +34,7 @@ def oracle_task(cfg: DictConfig) -> dict:
         rules=tuple(cfg.parser.rules),
         prune=cfg.task.prune,
         min_tag_share=cfg.parser.min_tag_share,
+        noun_categories=tuple(cfg.parser.noun_categories),
     )
     report = result.as_report()
     report["corpus"] = {"name": corpus.name, "examples": len(corpus), "skipped_rows": len(corpus.skipped)}
@@ -46,10 +47,17 @@ def denotation_task(cfg: DictConfig) -> dict:
     return run(cfg)
 
 
+def generation_task(cfg: DictConfig) -> dict:
+    from lsp_torch.evaluation.generation import generation_task as run
+
+    return run(cfg)
+
+
 TASKS: dict[str, Callable[[DictConfig], dict]] = {
     "perception": perception_task,
     "oracle": oracle_task,
     "denotation": denotation_task,
+    "generation": generation_task,
 }
 
 

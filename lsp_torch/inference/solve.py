@@ -118,7 +118,7 @@ class Solver:
             if xv is not None:
                 xr = np.round(xv)
         if not integral and not (_feasible(s, xr, b_eq) and c @ xr <= c @ x + 1e-6):
-            exact = _milp(s, c, b_eq)
+            exact = _branch_and_bound(s, c, b_eq)
             fallback = True
             if exact is None:  # cannot happen when the LP was feasible and bounded, but never trust a tolerance
                 return Solution("infeasible", float("-inf"), None, False, True, time.perf_counter() - t0)
@@ -136,6 +136,59 @@ def _milp(s: LPStructure, c: np.ndarray, b_eq: np.ndarray) -> np.ndarray | None:
         s.cache["milp_model"] = h
     x = _highs_run(h, s, c, b_eq)
     return None if x is None else np.round(x)
+
+
+BNB_MAX_NODES = 500
+
+
+def _branch_and_bound(s: LPStructure, c: np.ndarray, b_eq: np.ndarray) -> np.ndarray | None:
+    """The exact ILP by depth-first branch and bound over warm-started HiGHS simplex solves.
+
+    These ILPs have tens of binaries and an LP bound that is almost always tight, yet HiGHS's MIP solver spends
+    about 9 ms of set-up on each, even when it closes at the root; a warm-started simplex re-solve costs ~0.1 ms.
+    Beyond ``BNB_MAX_NODES`` nodes the MIP solver answers."""
+    h = s.cache.get("bnb_model")
+    if h is None:
+        h = _highs_model(s)
+        h.setOptionValue("presolve", "off")  # warm starts from the last basis need the model as it is
+        s.cache["bnb_model"] = h
+    cols = np.arange(s.num_vars, dtype=np.int32)
+    decisions = np.r_[s.cat_vars.ravel(), s.rel_vars[s.rel_vars >= 0]].astype(np.int64)
+    _highs_set(h, s, c, b_eq)
+    best_x, best_val = None, np.inf
+    stack = [(s.lb.astype(np.float64), s.ub.astype(np.float64))]
+    nodes = 0
+    try:
+        while stack:
+            nodes += 1
+            if nodes > BNB_MAX_NODES:
+                return _milp(s, c, b_eq)
+            lb, ub = stack.pop()
+            h.changeColsBounds(s.num_vars, cols, lb, ub)
+            status, x = _highs_solve(h)
+            if status == "unknown":
+                return _milp(s, c, b_eq)
+            if x is None:
+                continue
+            val = float(c @ x)
+            if val >= best_val - 1e-9:
+                continue
+            frac = np.abs(x - np.round(x))
+            j = int(frac.argmax())
+            if frac[j] >= INTEGRALITY_TOL and (frac[decisions] >= INTEGRALITY_TOL).any():
+                j = int(decisions[frac[decisions].argmax()])  # the other variables follow from these
+            if frac[j] < INTEGRALITY_TOL:
+                xr = np.round(x)
+                if _feasible(s, xr, b_eq):
+                    best_x, best_val = xr, float(c @ xr)
+                continue
+            down_ub, up_lb = ub.copy(), lb.copy()
+            down_ub[j], up_lb[j] = 0.0, 1.0
+            near, far = ((lb, down_ub), (up_lb, ub)) if x[j] < 0.5 else ((up_lb, ub), (lb, down_ub))
+            stack += [far, near]  # the side the LP leans to is explored first
+    finally:
+        h.changeColsBounds(s.num_vars, cols, s.lb.astype(np.float64), s.ub.astype(np.float64))
+    return best_x
 
 
 def _milp_scipy(s: LPStructure, c: np.ndarray, b_eq: np.ndarray) -> np.ndarray | None:
@@ -169,18 +222,28 @@ def _highs_model(s: LPStructure) -> highspy.Highs:
     return h
 
 
-def _highs_run(h: highspy.Highs, s: LPStructure, c: np.ndarray, b_eq: np.ndarray) -> np.ndarray | None:
+def _highs_set(h: highspy.Highs, s: LPStructure, c: np.ndarray, b_eq: np.ndarray) -> None:
     h.changeColsCost(s.num_vars, np.arange(s.num_vars, dtype=np.int32), c)
     if s.A_eq.shape[0]:
         rows = np.arange(s.A_ub.shape[0], s.A_ub.shape[0] + s.A_eq.shape[0], dtype=np.int32)
         h.changeRowsBounds(len(rows), rows, b_eq, b_eq)
+
+
+def _highs_solve(h: highspy.Highs) -> tuple[str, np.ndarray | None]:
+    """Run and read back: ("optimal", x), ("infeasible", None) or ("unknown", None)."""
     h.run()
     status = h.getModelStatus()
     if status == highspy.HighsModelStatus.kOptimal:
-        return np.asarray(h.getSolution().col_value)
+        return "optimal", np.asarray(h.getSolution().col_value)
     if status in (highspy.HighsModelStatus.kInfeasible, highspy.HighsModelStatus.kUnboundedOrInfeasible):
-        return None
-    return _milp_scipy(s, c, b_eq)
+        return "infeasible", None
+    return "unknown", None
+
+
+def _highs_run(h: highspy.Highs, s: LPStructure, c: np.ndarray, b_eq: np.ndarray) -> np.ndarray | None:
+    _highs_set(h, s, c, b_eq)
+    status, x = _highs_solve(h)
+    return _milp_scipy(s, c, b_eq) if status == "unknown" else x
 
 
 class MilpSolver(Solver):

@@ -139,9 +139,11 @@ class LSPModel:
         return out
 
     # ------------------------------------------------------------ inference
-    def structure(self, graph: EvalGraph, num_entities: int, kind: ProblemKind) -> tuple[LPStructure, tuple, tuple]:
+    def structure(
+        self, graph: EvalGraph, num_entities: int, kind: ProblemKind, one_object: bool | None = None
+    ) -> tuple[LPStructure, tuple, tuple]:
         s = self.settings
-        one = s.one_object and kind is ProblemKind.PREDICT
+        one = (s.one_object if one_object is None else one_object) and kind is ProblemKind.PREDICT
         key, cats, rels = structure_key(graph, num_entities, kind, s.reading, one)
         full_key = (key, s.soft_penalty if s.reading == "soft" else None)
         if full_key not in self._structures:
@@ -163,6 +165,7 @@ class LSPModel:
         kind: ProblemKind,
         gold: np.ndarray | None,
         stats: dict[str, Any] | None = None,
+        one_object: bool | None = None,
     ) -> Decision | None:
         """The best candidate and knowledge base for one problem kind; presuppositions that no parse can meet
         are relaxed (and counted) rather than left to stall."""
@@ -172,7 +175,7 @@ class LSPModel:
                 graph = strip_marks(cand.graph) if relax else cand.graph
                 if relax and not cand.graph.marked:
                     continue
-                s, cats, rels = self.structure(graph, cat_np.shape[1], kind)
+                s, cats, rels = self.structure(graph, cat_np.shape[1], kind, one_object)
                 cs, rs = self._slot_scores(cats, rels, cat_np, rel_np)
                 sol = self.solver.solve(s, cs, rs, gold)
                 if stats is not None:
@@ -214,15 +217,30 @@ class LSPModel:
         return total
 
     @torch.no_grad()
-    def predict(self, tokens: tuple[Token, ...], features: SceneFeatures, stats: dict | None = None) -> Decision | None:
-        """The highest-scoring denotation for an utterance on a scene (None when nothing parses)."""
+    def predict(
+        self,
+        tokens: tuple[Token, ...],
+        features: SceneFeatures,
+        stats: dict | None = None,
+        one_object: bool | None = None,
+        scores: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> Decision | None:
+        """The highest-scoring denotation for an utterance on a scene (None when nothing parses).
+
+        ``one_object`` overrides the setting (generation asks for whole denotations); ``scores`` are the scene's
+        instance scores when the caller has them already (many utterances on one scene)."""
         cands = self.candidates(tokens, self.settings.k_test)
         if not cands or features.num_segments == 0:
             return None
-        cat, rel = self.scene_scores(features)
+        cat_np, rel_np = scores if scores is not None else self.numpy_scores(features)
         pscores = self.parse_scorer([c.parse.features for c in cands]).numpy()
-        return self.decide(cands, pscores, cat.numpy().astype(np.float64), rel.numpy().astype(np.float64),
-                           ProblemKind.PREDICT, None, stats)  # fmt: skip
+        return self.decide(cands, pscores, cat_np, rel_np, ProblemKind.PREDICT, None, stats, one_object)
+
+    @torch.no_grad()
+    def numpy_scores(self, features: SceneFeatures) -> tuple[np.ndarray, np.ndarray]:
+        """``scene_scores`` as float64 arrays, for inference."""
+        cat, rel = self.scene_scores(features)
+        return cat.numpy().astype(np.float64), rel.numpy().astype(np.float64)
 
     # ------------------------------------------------------------ persistence
     def state_dict(self) -> dict[str, Any]:

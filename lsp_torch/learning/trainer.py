@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
@@ -47,6 +48,7 @@ class TrainerSettings:
     progress: bool = True
     eval_every: int = 1
     eval_train_limit: int = 0  # training accuracy on at most this many instances (0: all)
+    average: bool = False  # evaluate and keep the running average of the parameters over all steps
 
 
 class EpochLogger(Protocol):
@@ -137,6 +139,8 @@ class Trainer:
         self.optimizer = _optimizer(settings.optimizer, model.parameters(), settings.lr)
         self.history: list[dict[str, float]] = []
         self.start_epoch = 0
+        self._avg: list[torch.Tensor] = [p.detach().clone() for p in model.parameters()]
+        self._avg_steps = 0
 
     def resume(self) -> bool:
         """Load the last checkpoint, if any; returns whether one was found."""
@@ -146,6 +150,8 @@ class Trainer:
         self.model.grounding.load_state_dict(state["model"]["grounding"])
         self.model.parse_scorer.load_state_dict(state["model"]["parse_scorer"])
         self.optimizer.load_state_dict(state["optimizer"])
+        if "average" in state:
+            self._avg, self._avg_steps = state["average"]["params"], state["average"]["steps"]
         self.history = state["history"]
         self.start_epoch = state["epoch"] + 1
         log.info("resumed from %s at epoch %d", self.checkpoint_dir / CHECKPOINT, self.start_epoch)
@@ -155,10 +161,35 @@ class Trainer:
         if self.checkpoint_dir is None:
             return
         state = {"epoch": epoch, "model": self.model.state_dict(), "optimizer": self.optimizer.state_dict(),
-                 "history": self.history, "trainer": self.settings.__dict__}  # fmt: skip
+                 "history": self.history, "trainer": self.settings.__dict__,
+                 "average": {"params": self._avg, "steps": self._avg_steps}}  # fmt: skip
         if self.extra_state is not None:
             state.update(self.extra_state())
         atomic_torch_save(state, self.checkpoint_dir / CHECKPOINT)
+
+    @torch.no_grad()
+    def _accumulate(self) -> None:
+        self._avg_steps += 1
+        for a, p in zip(self._avg, self.model.parameters(), strict=True):
+            a += (p.detach() - a) / self._avg_steps
+
+    @contextmanager
+    def _averaged(self) -> Iterator[None]:
+        """The averaged parameters in place of the current ones (when averaging is on)."""
+        if not self.settings.average or not self._avg_steps:
+            yield
+            return
+        params = self.model.parameters()
+        saved = [p.detach().clone() for p in params]
+        with torch.no_grad():
+            for p, a in zip(params, self._avg, strict=True):
+                p.copy_(a)
+        try:
+            yield
+        finally:
+            with torch.no_grad():
+                for p, v in zip(params, saved, strict=True):
+                    p.copy_(v)
 
     def fit(
         self,
@@ -203,6 +234,8 @@ class Trainer:
                 loss = hinge + 0.5 * s.l2 * l2
                 loss.backward()
                 self.optimizer.step()
+                if s.average:
+                    self._accumulate()
                 total_loss += float(hinge.detach()) * weight
                 total_weight += weight
                 bar.set_postfix(hinge=f"{total_loss / max(total_weight, 1):.3f}")
@@ -218,9 +251,10 @@ class Trainer:
             }
             if s.eval_every and ((epoch + 1) % s.eval_every == 0 or epoch + 1 == s.epochs):
                 sample = train[: s.eval_train_limit] if s.eval_train_limit else train
-                metrics["train_accuracy"] = evaluate_instances(model, sample, features)["accuracy"]
-                if held_out:
-                    metrics["heldout_accuracy"] = evaluate_instances(model, held_out, features)["accuracy"]
+                with self._averaged():
+                    metrics["train_accuracy"] = evaluate_instances(model, sample, features)["accuracy"]
+                    if held_out:
+                        metrics["heldout_accuracy"] = evaluate_instances(model, held_out, features)["accuracy"]
             metrics["epoch_seconds"] = time.perf_counter() - t0
             self.history.append(metrics)
             if self.logger is not None:
@@ -228,4 +262,8 @@ class Trainer:
             self._save(epoch)
             log.info("%s epoch %d: %s", description, epoch + 1,
                      ", ".join(f"{k}={v:.3f}" for k, v in metrics.items() if k != "epoch"))  # fmt: skip
+        if s.average and self._avg_steps:
+            with torch.no_grad():
+                for p, a in zip(model.parameters(), self._avg, strict=True):
+                    p.copy_(a)  # the trained model is the average
         return self.history

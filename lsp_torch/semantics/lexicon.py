@@ -50,6 +50,7 @@ RELATION_SUFFIX = "-rel"
 NOUN_TAGS = ("NOUN", "PROPN")
 RELATION_TAGS = ("ADP", "VERB")
 PRESUPPOSING = {"the": "the", "a": "a", "an": "a"}
+NOUN_CATEGORIES = ("N", "N/N", "N\\N")
 _REL = "<e,t>,<<e,t>,<e,t>>"
 FUNCTION_WORD_IDENTITIES = (
     ("((N\\N)/N)/((N\\N)/N)", f"λr:<{_REL}>.r"),
@@ -94,6 +95,7 @@ class Lexicon:
     categories: set[str] = field(default_factory=set)
     relations: set[str] = field(default_factory=set)
     unskippable: set[str] = field(default_factory=set)
+    noun_categories: tuple[str, ...] = NOUN_CATEGORIES
 
     def __len__(self) -> int:
         return sum(len(v) for v in self.entries.values())
@@ -142,7 +144,7 @@ class Lexicon:
         cat_modes: list[str] = []
         relation = False
         if pos in NOUN_TAGS:
-            cat_modes, relation = ["N", "N/N", "N\\N"], True
+            cat_modes, relation = list(self.noun_categories), True
         elif pos == "ADJ":
             cat_modes = ["N/N", "N"]
         elif pos == "ADV":
@@ -182,7 +184,8 @@ class Lexicon:
         ]
         lemmas = {w: sorted({str(e.term) for e in es}) for w, es in sorted(self.by_lemma.items())}
         return json.dumps(
-            {"mode": self.mode, "entries": rows, "lemmas": list(lemmas), "unskippable": sorted(self.unskippable),
+            {"mode": self.mode, "noun_categories": list(self.noun_categories),
+             "entries": rows, "lemmas": list(lemmas), "unskippable": sorted(self.unskippable),
              "categories": sorted(self.categories), "relations": sorted(self.relations),
              "by_lemma": [{"lemma": lem, "word": e.word, "category": str(e.category), "term": str(e.term),
                            "source": e.source} for lem, es in sorted(self.by_lemma.items()) for e in es]},
@@ -192,7 +195,7 @@ class Lexicon:
     @classmethod
     def from_json(cls, text: str) -> Lexicon:
         data = json.loads(text)
-        lex = cls(mode=data["mode"])
+        lex = cls(mode=data["mode"], noun_categories=tuple(data.get("noun_categories", NOUN_CATEGORIES)))
         for row in data["entries"]:
             entry = LexEntry(row["word"], parse_category(row["category"]), from_string(row["term"]), row["source"])
             lex.entries.setdefault(row["word"], []).append(entry)
@@ -222,12 +225,21 @@ def _is_predicate_name(lemma: str) -> bool:
     return bool(lemma) and lemma[0].isalpha() and all(c.isalnum() or c in "-_" for c in lemma)
 
 
-def induce_lexicon(texts: Iterable[str], mode: str = "lsp", min_tag_share: float = 0.2) -> Lexicon:
+def induce_lexicon(
+    texts: Iterable[str],
+    mode: str = "lsp",
+    min_tag_share: float = 0.2,
+    noun_categories: Sequence[str] = NOUN_CATEGORIES,
+) -> Lexicon:
     """Induce a lexicon from training utterances.
 
     A word gets entries for each POS tag it carries in at least ``min_tag_share`` of its occurrences, so that
     occasional tagger slips ("green" as a proper noun) do not add readings the word never has.
+    ``noun_categories`` are the syntactic types of nouns' category entries (a subset of N, N/N, N\\N).
     """
+    bad = set(noun_categories) - set(NOUN_CATEGORIES)
+    if bad or "N" not in noun_categories:
+        raise ValueError(f"noun_categories must include N and be among {NOUN_CATEGORIES}, got {list(noun_categories)}")
     if mode not in DETERMINER_MODES:
         raise ValueError(f"determiner mode must be one of {DETERMINER_MODES}, got {mode!r}")
     if not 0.0 <= min_tag_share <= 1.0:
@@ -236,7 +248,7 @@ def induce_lexicon(texts: Iterable[str], mode: str = "lsp", min_tag_share: float
     for toks in tokenize_many(texts):
         for tok in toks:
             seen.setdefault(tok.text.lower(), Counter())[tok] += 1
-    lex = Lexicon(mode=mode)
+    lex = Lexicon(mode=mode, noun_categories=tuple(noun_categories))
     for word in sorted(seen):
         counts = seen[word]
         total = sum(counts.values())

@@ -1,0 +1,22 @@
+# python generate.py run_dir=RUN scene=S target=T       (T: an annotation id such as o1, or a segment index)
+# python generate.py run_dir=RUN image=FILE x=X y=Y     (the segment at pixel (X, Y) of any image)
+defaults:
+  - _self_
+  - paths: default
+  - generation: default
+
+run_dir: ???   # a training run: fold*/model.pt (python train.py run_dir=RUN)
+scene: null
+target: null
+image: null
+x: null
+y: null
+fold: 0        # the fold model used for images outside the corpus
+solver: lp
+
+hydra:
+  output_subdir: null
+  run:
+    dir: .
+  job:
+    chdir: false

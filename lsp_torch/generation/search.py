@@ -1,0 +1,239 @@
+"""Generation by search (section IV): the most probable description under the bigram LM that LSP resolves to
+the target.
+
+1. Noun phrases (optional adjectives before a noun) are run through LSP on the scene. A phrase is tried for a
+   segment only if each of its words' classifiers fires there, which keeps the number of LSP calls small.
+2. For every segment, the most probable phrases that LSP resolves to it (its prediction of one object, as in
+   the denotation experiments, so a word is used where it fits this object better than the others), and the
+   most probable one whose whole denotation is that segment alone.
+3. Relation phrases (mined from the training text, see ``vocabulary``) join the target's phrases to each other
+   segment's phrase, with optional articles; all combinations are ranked by the LM, and LSP is run on them in
+   that order: the first that LSP resolves to the target and whose whole denotation is the target alone wins
+   (else the first that LSP resolves to the target). ``depth`` > 1 describes landmarks recursively.
+
+Mode ``relational`` (Table III) returns only noun-relation-noun descriptions; ``best`` lets a plain noun phrase
+win when it is more probable.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lsp_torch.generation.language_model import BigramLM
+from lsp_torch.generation.vocabulary import Vocabulary, build_vocabulary
+from lsp_torch.learning.model import LSPModel
+from lsp_torch.perception.features import SceneFeatures
+
+__all__ = ["GenerationSettings", "Description", "Generator", "MODES", "fit_generator"]
+
+MODES = ("relational", "best")
+
+
+@dataclass(frozen=True)
+class GenerationSettings:
+    """``conf/generation``."""
+
+    mode: str = "relational"
+    depth: int = 1
+    max_adjectives: int = 2
+    phrases_per_segment: int = 6  # noun phrases kept per segment for combinations
+    target_articles: tuple[str, ...] = ("", "the", "a")
+    landmark_articles: tuple[str, ...] = ("the", "a")
+    max_checks: int = 120  # LSP runs on full descriptions per target
+    max_phrase_checks: int = 40  # LSP runs on noun phrases per segment
+    lm_interpolation: float = 0.8
+    min_count: int = 2  # rarer words are not generated
+    min_relation_count: int = 5  # rarer relation phrases are not generated
+    prefilter: bool = True  # try a phrase on a segment only where its words' classifiers fire
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise ValueError(f"generation mode must be one of {MODES}, got {self.mode!r}")
+        if self.depth < 1:
+            raise ValueError(f"generation depth must be >= 1, got {self.depth}")
+
+
+@dataclass
+class Description:
+    """A generated description and what LSP makes of it."""
+
+    words: tuple[str, ...]
+    logprob: float
+    denotation: np.ndarray  # bool [E]: LSP's highest-scoring denotation (whole, not one object)
+    target: int
+    landmark: int | None = None
+    parts: dict[str, tuple[str, ...]] = field(default_factory=dict)  # target / relation / landmark words
+
+    @property
+    def text(self) -> str:
+        return " ".join(self.words)
+
+    @property
+    def unique(self) -> bool:
+        return bool(self.denotation[self.target]) and int(self.denotation.sum()) == 1
+
+    @property
+    def relational(self) -> bool:
+        return self.landmark is not None
+
+
+class _Scene:
+    """LSP's view of one scene during one search: instance scores and memoised denotations."""
+
+    def __init__(self, model: LSPModel, vocab: Vocabulary, features: SceneFeatures) -> None:
+        self.model, self.vocab, self.features = model, vocab, features
+        self.scores = model.numpy_scores(features)
+        self.num_segments = features.num_segments
+        self._memo: dict[tuple[str, ...], np.ndarray | None] = {}
+        self.calls = 0
+
+    def fires(self, predicate: str) -> np.ndarray:
+        idx = self.model.grounding.cat_index.get(predicate)
+        if idx is None:
+            return np.zeros(self.num_segments, dtype=bool)
+        return self.scores[0][idx] > 0
+
+    def denote(self, words: tuple[str, ...], one_object: bool = False) -> np.ndarray | None:
+        """LSP's highest-scoring denotation: the whole set, or (``one_object``) the single object LSP picks, as
+        in the denotation experiments."""
+        key = (words, one_object)
+        if key not in self._memo:
+            self.calls += 1
+            toks = tuple(self.vocab.token(w) for w in words)
+            d = self.model.predict(toks, self.features, one_object=one_object, scores=self.scores)
+            self._memo[key] = None if d is None else d.solution.root(d.structure) > 0.5
+        return self._memo[key]
+
+    def resolves(self, words: tuple[str, ...], segment: int) -> tuple[bool, np.ndarray | None]:
+        """Whether LSP picks ``segment`` for the words (its prediction of one object), and the whole denotation."""
+        one = self.denote(words, one_object=True)
+        if one is None or not one[segment]:
+            return False, None
+        return True, self.denote(words)
+
+
+class Generator:
+    """Describes segments of scenes with one trained model, its fold's LM and vocabulary."""
+
+    def __init__(self, model: LSPModel, lm: BigramLM, vocab: Vocabulary, settings: GenerationSettings) -> None:
+        self.model, self.lm, self.vocab, self.settings = model, lm, vocab, settings
+        self._phrases = self._noun_phrases()
+
+    def _noun_phrases(self) -> list[tuple[tuple[str, ...], tuple[str, ...]]]:
+        """(words, predicates) of every adjective/noun phrase, most probable first."""
+        out = []
+        adjs = sorted(self.vocab.adjectives)
+        for noun, npred in sorted(self.vocab.nouns.items()):
+            for n in range(self.settings.max_adjectives + 1):
+                for combo in itertools.permutations(adjs, n):
+                    preds = tuple(self.vocab.adjectives[a] for a in combo) + (npred,)
+                    if len(set(preds)) == len(preds):
+                        out.append(((*combo, noun), preds))
+        out.sort(key=lambda wp: -self.lm.logprob(wp[0]))
+        return out
+
+    def _segment_phrases(self, scene: _Scene) -> tuple[dict[int, list], dict[int, tuple | None]]:
+        """Per segment: the most probable phrases whose denotation contains it, and the best unique one."""
+        E = scene.num_segments
+        fires = {p: scene.fires(p) for _, preds in self._phrases for p in preds}
+        contains: dict[int, list] = {e: [] for e in range(E)}
+        unique: dict[int, tuple | None] = {e: None for e in range(E)}
+        checks = dict.fromkeys(range(E), 0)
+        k = self.settings.phrases_per_segment
+        everywhere = np.ones(E, dtype=bool)
+        for words, preds in self._phrases:
+            est = np.logical_and.reduce([fires[p] for p in preds]) if self.settings.prefilter else everywhere
+            todo = [e for e in np.flatnonzero(est) if checks[e] < self.settings.max_phrase_checks
+                    and (len(contains[e]) < k or unique[e] is None)]  # fmt: skip
+            if not todo:
+                continue
+            for e in todo:
+                checks[e] += 1
+            one = scene.denote(words, one_object=True)
+            if one is None or not one.any():
+                continue
+            e = int(one.argmax())
+            if len(contains[e]) < k:
+                contains[e].append(words)
+            if unique[e] is None:
+                d = scene.denote(words)
+                if d is not None and d[e] and d.sum() == 1:
+                    unique[e] = words
+            if all(len(contains[e]) >= k and unique[e] is not None for e in range(E)):
+                break
+        return contains, unique
+
+    def _landmark_options(self, scene: _Scene, e: int, contains: dict, unique: dict, depth: int) -> list:
+        """Descriptions of a landmark: its unique phrase first, else its most probable ones; recursively
+        relational ones when depth allows."""
+        opts = [unique[e]] if unique[e] is not None else contains[e][:2]
+        out = [(tuple(opts_w), None) for opts_w in opts]
+        if depth > 1:
+            for d in self._search(scene, e, depth - 1, contains, unique, relational=True, limit=2):
+                out.append((d.words, d))
+        return out
+
+    def _search(
+        self, scene: _Scene, target: int, depth: int, contains: dict, unique: dict, relational: bool, limit: int = 1
+    ) -> list[Description]:
+        s = self.settings
+        cands: list[tuple[float, tuple[str, ...], int | None, dict]] = []
+        for np_words in contains[target]:
+            for art in s.target_articles:
+                head = ((art,) if art else ()) + np_words
+                if not relational:
+                    cands.append((self.lm.logprob(head), head, None, {"target": head}))
+                for rel, _ in self.vocab.relation_phrases:
+                    for lm_e in range(scene.num_segments):
+                        if lm_e == target:
+                            continue
+                        for lm_words, _ in self._landmark_options(scene, lm_e, contains, unique, depth):
+                            for lart in s.landmark_articles:
+                                tail = ((lart,) if lart else ()) + lm_words
+                                words = head + rel + tail
+                                parts = {"target": head, "relation": rel, "landmark": tail}
+                                cands.append((self.lm.logprob(words), words, lm_e, parts))
+        cands.sort(key=lambda c: -c[0])
+        found: list[Description] = []
+        fallback: Description | None = None
+        for lp, words, lm_e, parts in cands[: s.max_checks]:
+            ok, d = scene.resolves(words, target)
+            if not ok or d is None or not d[target]:
+                continue
+            desc = Description(words, lp, d, target, lm_e, parts)
+            if desc.unique:
+                found.append(desc)
+                if len(found) >= limit:
+                    break
+            elif fallback is None:
+                fallback = desc
+        if not found and fallback is not None:
+            found.append(fallback)
+        return found
+
+    def describe(self, features: SceneFeatures, target: int) -> Description | None:
+        """The most probable description of segment ``target`` that LSP resolves to it (None if none)."""
+        if not 0 <= target < features.num_segments:
+            raise ValueError(f"target segment {target} out of range (the scene has {features.num_segments})")
+        scene = _Scene(self.model, self.vocab, features)
+        contains, unique = self._segment_phrases(scene)
+        if features.num_segments < 2 and self.settings.mode == "relational":
+            relational = False  # nothing to relate to
+        else:
+            relational = self.settings.mode == "relational"
+        got = self._search(scene, target, self.settings.depth, contains, unique, relational)
+        if not got and relational:
+            got = self._search(scene, target, self.settings.depth, contains, unique, relational=False)
+        return got[0] if got else None
+
+
+def fit_generator(model: LSPModel, utterances: Sequence, settings: GenerationSettings) -> Generator:
+    """A generator for a fold: the LM and vocabulary from the fold's training utterances (token tuples)."""
+    lm = BigramLM([[t.text.lower() for t in toks] for toks in utterances], settings.lm_interpolation)
+    vocab = build_vocabulary(utterances, model.lexicon, settings.min_count,
+                             min_relation_count=settings.min_relation_count)  # fmt: skip
+    return Generator(model, lm, vocab, settings)

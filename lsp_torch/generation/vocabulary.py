@@ -1,0 +1,122 @@
+"""What generation may say, read off a fold's training utterances and lexicon.
+
+Nouns and adjectives are words the tagger mostly gives those tags and the lexicon maps to a category predicate.
+Relation phrases are the spans people put between a target's head noun and the landmark's determiner ("in front
+of", "to the right of", "on top of", "next to"), kept when they contain a word with a relation predicate and
+do not end inside a longer phrase ("to" of "to the left of" is not one): section IV builds them by wrapping the
+lexicon's relation words in prepositions, and the training text says which wrappings people use.
+"""
+
+from __future__ import annotations
+
+from collections import Counter, defaultdict
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from lsp_torch.semantics.lexicon import RELATION_SUFFIX, Lexicon, predicates_of
+from lsp_torch.semantics.tokens import Token
+
+__all__ = ["Vocabulary", "build_vocabulary"]
+
+NOUN_TAGS = ("NOUN", "PROPN")
+HEAD_MODIFIERS = ("ADJ", "NUM", "ADV")
+MAX_RELATION_SPAN = 4
+
+
+@dataclass
+class Vocabulary:
+    """Word classes and relation phrases with their training counts, and a token for every word used."""
+
+    nouns: dict[str, str]  # word -> category predicate
+    adjectives: dict[str, str]
+    relation_phrases: list[tuple[tuple[str, ...], int]]  # most frequent first
+    tokens: dict[str, Token]
+
+    def token(self, word: str) -> Token:
+        return self.tokens.get(word, Token(word, word, "X"))
+
+
+def _category_predicate(lexicon: Lexicon, tok: Token, category: str) -> str | None:
+    for e in lexicon.lookup(tok):
+        if str(e.category) == category:
+            preds = [p.name for p in predicates_of(e.term) if not p.name.endswith(RELATION_SUFFIX)]
+            if len(preds) == 1:
+                return preds[0]
+    return None
+
+
+def _has_relation(lexicon: Lexicon, tok: Token) -> bool:
+    return any(p.name.endswith(RELATION_SUFFIX) for e in lexicon.lookup(tok) for p in predicates_of(e.term))
+
+
+def _landmark_head(toks: Sequence[Token], start: int) -> int | None:
+    """Index of the head noun of the noun phrase that starts at ``start`` (after its determiner)."""
+    i = start
+    while i < len(toks) and toks[i].pos in HEAD_MODIFIERS:
+        i += 1
+    return i if i < len(toks) and toks[i].pos in NOUN_TAGS else None
+
+
+NP_TAGS = ("DET", *HEAD_MODIFIERS, *NOUN_TAGS)
+
+
+def _head_noun_phrase(toks: Sequence[Token]) -> int:
+    """Length of the utterance's opening noun phrase ("the small red ball" of "... on top of ..."), 0 if none."""
+    n = 0
+    while n < len(toks) and toks[n].pos in NP_TAGS:
+        n += 1
+    while n and toks[n - 1].pos not in NOUN_TAGS:
+        n -= 1
+    return n
+
+
+def build_vocabulary(
+    utterances: Sequence[Sequence[Token]],
+    lexicon: Lexicon,
+    min_count: int = 2,
+    max_relation_phrases: int = 20,
+    min_relation_count: int = 5,
+) -> Vocabulary:
+    """Nouns are the heads of the noun phrases people wrote (the opening one and the landmark after a relation
+    phrase), adjectives the modifiers before them; both need a category predicate in the lexicon."""
+    analyses: dict[str, Counter[Token]] = defaultdict(Counter)
+    heads: Counter[str] = Counter()
+    modifiers: Counter[str] = Counter()
+    spans: Counter[tuple[str, ...]] = Counter()
+
+    def noun_phrase(np_toks: Sequence[Token]) -> None:
+        heads[np_toks[-1].text.lower()] += 1
+        modifiers.update(t.text.lower() for t in np_toks[:-1] if t.pos == "ADJ")
+
+    for toks in utterances:
+        for t in toks:
+            analyses[t.text.lower()][t] += 1
+        i = _head_noun_phrase(toks)
+        if not i:
+            continue
+        noun_phrase(toks[:i])
+        for j in range(i + 1, min(len(toks), i + MAX_RELATION_SPAN + 1)):
+            if toks[j].pos != "DET" or toks[i].pos in NP_TAGS:
+                continue
+            head = _landmark_head(toks, j + 1)
+            if head is None:
+                continue
+            if head + 1 < len(toks) and toks[head + 1].text.lower() == "of":
+                continue  # "the left of ...": the span ends inside a longer relation phrase
+            if any(_has_relation(lexicon, t) for t in toks[i:j]):
+                spans[tuple(t.text.lower() for t in toks[i:j])] += 1
+                noun_phrase(toks[j + 1 : head + 1])
+                break
+    tokens = {w: c.most_common(1)[0][0] for w, c in analyses.items()}
+    total = {w: sum(c.values()) for w, c in analyses.items()}
+
+    def mostly(counter: Counter[str], w: str, n: int) -> bool:
+        # "right" heads "the one on the right" now and then, but mostly sits inside "to the right of"
+        return n >= min_count and 2 * n >= total[w]
+
+    nouns = {w: p for w, n in heads.items()
+             if mostly(heads, w, n) and (p := _category_predicate(lexicon, tokens[w], "N"))}  # fmt: skip
+    adjectives = {w: p for w, n in modifiers.items()
+                  if mostly(modifiers, w, n) and (p := _category_predicate(lexicon, tokens[w], "N/N"))}  # fmt: skip
+    phrases = [(p, n) for p, n in spans.most_common() if n >= min_relation_count][:max_relation_phrases]
+    return Vocabulary(nouns, adjectives, phrases, tokens)

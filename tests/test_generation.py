@@ -1,0 +1,96 @@
+"""Generation with trained models: every description resolves to its target; Table III's task; generate.py."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+from hydra import compose, initialize_config_dir
+
+from lsp_torch.config import PROJECT_ROOT
+from lsp_torch.evaluation.generation import generation_task
+from lsp_torch.experiment import load_fold_model, prepare, train
+from lsp_torch.generation.search import GenerationSettings, fit_generator
+from lsp_torch.learning.data import make_instances
+
+CONF = str(PROJECT_ROOT / "conf")
+
+
+def _compose(name: str, overrides: list[str]):  # type: ignore[no-untyped-def]
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        return compose(name, overrides=overrides)
+
+
+@pytest.fixture(scope="module")
+def trained(small_corpus, tmp_path_factory):  # type: ignore[no-untyped-def]
+    """LSP+det and LSP, two folds, two epochs, on four GRE3D3 scene groups."""
+    run = tmp_path_factory.mktemp("gen_run")
+    common = ["trainer.epochs=2", "trainer.eval_every=0", "trainer.progress=false", "folds=2", "n_jobs=1",
+              f"data.root={small_corpus}", "logger=none", f"paths.cache_dir={run / 'cache'}"]  # fmt: skip
+    for model in ("lsp_det", "lsp"):
+        train(_compose("train", [*common, f"model={model}"]), run / model)
+    return run, common
+
+
+def test_every_description_is_resolved_by_lsp_to_a_denotation_holding_its_object(trained) -> None:  # type: ignore[no-untyped-def]
+    run, common = trained
+    cfg = _compose("train", common)
+    corpus, perceived, folds = prepare(cfg)
+    described = 0
+    for fold in folds:
+        model, blob = load_fold_model(run / "lsp_det", fold.index)
+        tokens = [i.tokens for i in make_instances(corpus, fold.train, perceived, merge=False)]
+        for mode in ("relational", "best"):
+            gen = fit_generator(model, tokens, GenerationSettings(mode=mode))
+            for sid in blob["test_scenes"]:
+                feats = perceived[sid].features
+                for seg in range(feats.num_segments):
+                    d = gen.describe(feats, seg)
+                    if d is None:
+                        continue
+                    described += 1
+                    assert d.denotation[seg], (sid, seg, d.text)
+                    again = model.predict(tuple(gen.vocab.token(w) for w in d.words), feats, one_object=False)
+                    assert again is not None and bool(again.solution.root(again.structure)[seg] > 0.5), d.text
+                    if mode == "relational" and d.relational:
+                        assert d.parts["relation"] and d.landmark != seg
+    assert described >= 8
+
+
+def test_generation_task_writes_table3(trained, small_corpus, gold_lexicon_path) -> None:  # type: ignore[no-untyped-def]
+    run, common = trained
+    overrides = [*[o for o in common if not o.startswith("trainer.")], f"run_dir={run}", "task=generation",
+                 f"data.gold_lexicon={gold_lexicon_path}"]  # fmt: skip
+    report = generation_task(_compose("evaluate", overrides))
+    assert set(report["table3"]) == {"lsp_det", "lsp", "incremental", "human"}
+    for row in report["table3"].values():
+        assert set(row) >= {"adjectives", "nouns", "relations", "nouns_relations", "unique", "dice"}
+        assert all(0.0 <= v <= 1.0 for v in row.values())
+    assert report["table3"]["incremental"]["relations"] == 1.0  # the annotation's own relations
+    assert report["examples"] == 48
+    models = {d["model"] for d in report["descriptions"]}
+    assert models == {"lsp_det", "lsp", "incremental"}
+    assert len([d for d in report["descriptions"] if d["model"] == "lsp_det"]) == 8  # one per held-out scene
+    json.dumps(report)
+
+
+@pytest.mark.slow
+def test_generate_cli(trained, small_corpus) -> None:  # type: ignore[no-untyped-def]
+    run, _ = trained
+
+    def cli(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "generate.py", f"run_dir={run / 'lsp_det'}", *args], cwd=PROJECT_ROOT,
+                              capture_output=True, text=True, timeout=600)  # fmt: skip
+
+    ok = cli("scene=1", "target=o1")
+    assert ok.returncode == 0, ok.stderr[-2000:]
+    assert ok.stdout.strip() and len(ok.stdout.split()) >= 2
+    image = small_corpus / "stimuli_clean" / "2.png"
+    point = cli(f"image={image}", "x=190", "y=285")
+    assert point.returncode == 0, point.stderr[-2000:]
+    bad = cli("scene=999", "target=o1")
+    assert bad.returncode == 2 and "no scene '999'" in bad.stderr
+    bad_target = cli("scene=1", "target=o9")
+    assert bad_target.returncode == 2 and "o9" in bad_target.stderr

@@ -1,0 +1,108 @@
+"""The bigram LM, the judge and the Incremental Algorithm, on hand-made cases."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from lsp_torch.evaluation.gold import GoldLexicon
+from lsp_torch.evaluation.judge import aggregate, dice, judge, split_description
+from lsp_torch.generation.incremental import describe_annotated, incremental_algorithm, relational_incremental
+from lsp_torch.generation.language_model import END, START, UNK, BigramLM
+
+
+@pytest.fixture(scope="module")
+def lm() -> BigramLM:
+    return BigramLM([["the", "red", "ball"], ["red", "ball"], ["the", "ball", "on", "the", "cube"]])
+
+
+def test_lm_conditionals_sum_to_one(lm: BigramLM) -> None:
+    for prev in [START, "the", "red", "ball", "cube", "never-seen"]:
+        total = sum(lm.prob(prev, w) for w in lm.outcomes())
+        assert total == pytest.approx(1.0, abs=1e-12), prev
+
+
+def test_lm_keeps_mass_for_unseen_bigrams_and_prefers_seen_ones(lm: BigramLM) -> None:
+    assert lm.prob("cube", "red") > 0.0  # never seen after "cube"
+    assert lm.prob("the", "red") > lm.prob("the", "on")
+    assert lm.logprob(["the", "red", "ball"]) > lm.logprob(["ball", "red", "the"])
+    assert lm.prob("red", "zebra") == pytest.approx(lm.prob("red", UNK))
+    expected = math.log(lm.prob(START, "red")) + math.log(lm.prob("red", "ball")) + math.log(lm.prob("ball", END))
+    assert lm.logprob(["red", "ball"]) == pytest.approx(expected)
+
+
+def test_lm_rejects_bad_interpolation() -> None:
+    with pytest.raises(ValueError):
+        BigramLM([["a"]], interpolation=1.0)
+
+
+def test_incremental_algorithm_textbook_example() -> None:
+    """Dale and Reiter (1995): a small black dog, a large white dog, a small black cat; preference type,
+    colour, size. The algorithm says "the black dog": type rules out the cat, colour the white dog."""
+    objects = [{"type": "dog", "colour": "black", "size": "small"},
+               {"type": "dog", "colour": "white", "size": "large"},
+               {"type": "cat", "colour": "black", "size": "small"}]  # fmt: skip
+    chosen, left = incremental_algorithm(objects, 0, ("type", "colour", "size"))
+    assert chosen == {"type": "dog", "colour": "black"} and not left
+    chosen, left = incremental_algorithm(objects, 2, ("type", "colour", "size"))
+    assert chosen == {"type": "cat"} and not left
+    # no attribute separates two identical objects: the head noun alone, a distractor left
+    chosen, left = incremental_algorithm([objects[0], dict(objects[0])], 0, ("type", "colour", "size"))
+    assert chosen == {"type": "dog"} and left == {1}
+
+
+def test_relational_incremental_uses_a_landmark_when_attributes_fail() -> None:
+    objects = [{"type": "ball", "color": "red", "size": "small"}, {"type": "ball", "color": "red", "size": "small"},
+               {"type": "cube", "color": "blue", "size": "large"}]  # fmt: skip
+    on = np.zeros((3, 3), dtype=bool)
+    on[0, 2] = True
+    d = relational_incremental(objects, {"on-top-of": on}, 0, always_relate=False)
+    assert d.relation == "on-top-of" and d.landmark == 2
+    assert d.text == "the ball on top of the cube"
+
+
+@pytest.fixture(scope="module")
+def gold(gold_lexicon_path) -> GoldLexicon:  # type: ignore[no-untyped-def]
+    return GoldLexicon.load(gold_lexicon_path)
+
+
+def test_split_description(gold: GoldLexicon) -> None:
+    assert split_description("the red ball on top of the blue cube", gold) == (
+        ["the", "red", "ball"], "on-top-of", ["the", "blue", "cube"])
+    assert split_description("the ball on the left", gold) == (["the", "ball", "on", "the", "left"], None, [])
+    assert split_description("ball infront of the cube", gold)[1] == "in-front-of"
+
+
+def test_judge_on_right_and_wrong_descriptions(gre3d3, gold: GoldLexicon) -> None:
+    scene = gre3d3.scenes["1"]  # o1 small green ball on top of o2 large blue cube; o0 another large blue cube
+    right = judge("the small green ball on top of the blue cube", scene, "o1", gold)
+    assert (right.adjectives, right.adjectives_correct, right.nouns, right.nouns_correct) == (3, 3, 2, 2)
+    assert right.relation_correct and right.unique and right.nouns_relation_correct and right.landmark == "o2"
+    assert right.attributes == {"tg_size", "tg_col", "tg_type", "rel", "lm_col", "lm_type"}
+    wrong_rel = judge("the green ball in front of the blue cube", scene, "o1", gold)
+    assert wrong_rel.relational and not wrong_rel.relation_correct and not wrong_rel.unique
+    wrong_words = judge("the red cube on top of the ball", scene, "o1", gold)
+    assert wrong_words.adjectives_correct == 0 and wrong_words.nouns_correct == 0
+    assert not wrong_words.nouns_relation_correct
+    not_unique = judge("the cube", scene, "o2", gold)
+    assert not not_unique.unique and not not_unique.relational and not_unique.nouns_correct == 1
+    no_noun = judge("the one on top of the cube", scene, "o1", gold)
+    assert no_noun.nouns == 2 and no_noun.nouns_correct == 1 and no_noun.relation_correct
+    row = aggregate([(right, 1.0, 1.0), (wrong_rel, 1.0, 0.0)])
+    assert row["relations"] == 0.5 and row["unique"] == 0.5 and row["dice"] == 0.5
+    assert row["adjectives"] == pytest.approx(5 / 5)
+
+
+def test_dice() -> None:
+    assert dice({"a", "b"}, {"b", "c"}) == 0.5
+    assert dice(set(), set()) == 1.0
+    assert dice({"a"}, set()) == 0.0
+
+
+def test_incremental_on_the_annotation_is_judged_right(gre3d3, gold: GoldLexicon) -> None:
+    for sid, scene in gre3d3.scenes.items():
+        d = describe_annotated(scene, scene.target)
+        j = judge(d.text, scene, scene.target, gold)
+        assert j.relational and j.relation_correct and j.nouns_correct == j.nouns, (sid, d.text)
