@@ -17,6 +17,6 @@ solver: lp
 hydra:
   output_subdir: null
   run:
-    dir: .
+    dir: ${paths.output_dir}/generate/${now:%Y-%m-%d_%H-%M-%S}  # its log only
   job:
     chdir: false
