@@ -24,14 +24,17 @@ run: setup
 	$(PY) evaluate.py task=perception data=gre3d3 report_path=$(OUT)/perception.json
 	$(PY) evaluate.py task=oracle data=gre3d3 report_path=$(OUT)/oracle.json
 	$(PY) train.py data=gre3d3 run_dir=$(OUT)/train/lsp_det trainer.progress=false
+	$(PY) generate.py run_dir=$(OUT)/train/lsp_det scene=1 target=o1
 
-# Tables I and II (trains the four model variants on first use; about 15 minutes on 2 cores)
+# Tables I, II and III (trains the four model variants on first use; about 15 minutes on 2 cores)
 tables: setup
 	$(PY) evaluate.py task=denotation data=gre3d3 run_dir=$(OUT)/denotation report_path=$(OUT)/denotation.json
+	$(PY) evaluate.py task=generation data=gre3d3 run_dir=$(OUT)/denotation report_path=$(OUT)/generation.json
 
 bench: setup
 	$(PY) benchmarks/inference.py --out $(OUT)/bench_inference.json
 	$(PY) benchmarks/train_cv.py --out $(OUT)/bench_train_cv.json
+	$(PY) benchmarks/generation.py --run-dir $(OUT)/denotation/lsp_det --out $(OUT)/bench_generation.json
 
 test: setup
 	$(PY) -m pytest
@@ -40,7 +43,7 @@ test-fast: setup
 	$(PY) -m pytest -m "not slow"
 
 lint: setup
-	$(PY) -m ruff check lsp_torch tests evaluate.py
+	$(PY) -m ruff check lsp_torch tests benchmarks train.py evaluate.py generate.py
 
 clean:
 	rm -rf $(VENV) .cache outputs

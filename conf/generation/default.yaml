@@ -2,12 +2,13 @@
 mode: relational        # relational: noun-relation-noun, as Table III | best: the most probable description LSP resolves to the target alone
 depth: 1                # relation nesting: 2 describes the landmark relationally too
 max_adjectives: 2       # adjectives before a noun
-phrases_per_segment: 6  # noun phrases kept per segment for combination
+phrases_per_segment: 4  # noun phrases kept per segment for combination
 target_articles: ["", "the", "a"]
 landmark_articles: ["the", "a"]
-max_checks: 120         # LSP runs on full descriptions per target, in LM order
-max_phrase_checks: 40   # LSP runs on noun phrases per segment
+max_checks: 60          # LSP runs on full descriptions per target, in LM order
+max_phrase_checks: 20   # LSP runs on noun phrases per segment
 lm_interpolation: 0.8   # weight of the bigram relative frequency against the add-one unigram
 min_count: 2            # words and relation phrases seen fewer times in training are not generated
 min_relation_count: 5   # relation phrases seen fewer times are not generated
 prefilter: true         # try a phrase on a segment only where its words' classifiers fire (false: LSP on every phrase)
+lsp_weight: 1.0         # ranking: log p(z) + lsp_weight * the classifiers' scores of the words on their objects (0: LM only, as the paper)

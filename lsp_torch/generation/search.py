@@ -9,7 +9,10 @@ the target.
 3. Relation phrases (mined from the training text, see ``vocabulary``) join the target's phrases to each other
    segment's phrase, with optional articles; all combinations are ranked by the LM, and LSP is run on them in
    that order: the first that LSP resolves to the target and whose whole denotation is the target alone wins
-   (else the first that LSP resolves to the target). ``depth`` > 1 describes landmarks recursively.
+   (else the first that LSP resolves to the target, else the first whose whole denotation holds it). The
+   ranking adds to log p(z) the classifiers' scores of the words on the objects they describe, weighted by
+   ``lsp_weight`` (0 gives the paper's LM-only objective): with loosely learned classifiers, many phrases pass
+   LSP's check and the LM alone picks the most frequent words. ``depth`` > 1 describes landmarks recursively.
 
 Mode ``relational`` (Table III) returns only noun-relation-noun descriptions; ``best`` lets a plain noun phrase
 win when it is more probable.
@@ -27,6 +30,7 @@ from lsp_torch.generation.language_model import BigramLM
 from lsp_torch.generation.vocabulary import Vocabulary, build_vocabulary
 from lsp_torch.learning.model import LSPModel
 from lsp_torch.perception.features import SceneFeatures
+from lsp_torch.semantics.lexicon import RELATION_SUFFIX
 
 __all__ = ["GenerationSettings", "Description", "Generator", "MODES", "fit_generator"]
 
@@ -40,15 +44,16 @@ class GenerationSettings:
     mode: str = "relational"
     depth: int = 1
     max_adjectives: int = 2
-    phrases_per_segment: int = 6  # noun phrases kept per segment for combinations
+    phrases_per_segment: int = 4  # noun phrases kept per segment for combinations
     target_articles: tuple[str, ...] = ("", "the", "a")
     landmark_articles: tuple[str, ...] = ("the", "a")
-    max_checks: int = 120  # LSP runs on full descriptions per target
-    max_phrase_checks: int = 40  # LSP runs on noun phrases per segment
+    max_checks: int = 60  # LSP runs on full descriptions per target
+    max_phrase_checks: int = 20  # LSP runs on noun phrases per segment
     lm_interpolation: float = 0.8
     min_count: int = 2  # rarer words are not generated
     min_relation_count: int = 5  # rarer relation phrases are not generated
     prefilter: bool = True  # try a phrase on a segment only where its words' classifiers fire
+    lsp_weight: float = 1.0  # weight of the words' classifier scores on their objects next to log p(z); 0: the paper
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -123,6 +128,10 @@ class Generator:
         self.model, self.lm, self.vocab, self.settings = model, lm, vocab, settings
         self._phrases = self._noun_phrases()
 
+    def _predicates(self, words: tuple[str, ...]) -> tuple[str, ...]:
+        """Category predicates of a noun phrase's words (articles and unknown words have none)."""
+        return tuple(p for w in words if (p := self.vocab.adjectives.get(w) or self.vocab.nouns.get(w)))
+
     def _noun_phrases(self) -> list[tuple[tuple[str, ...], tuple[str, ...]]]:
         """(words, predicates) of every adjective/noun phrase, most probable first."""
         out = []
@@ -130,41 +139,62 @@ class Generator:
         for noun, npred in sorted(self.vocab.nouns.items()):
             for n in range(self.settings.max_adjectives + 1):
                 for combo in itertools.permutations(adjs, n):
+                    if any(self.lm.bigrams.get(pair, 0) == 0 for pair in zip(combo, combo[1:], strict=False)):
+                        continue  # adjective sequences people used ("small red", never "blue red")
                     preds = tuple(self.vocab.adjectives[a] for a in combo) + (npred,)
                     if len(set(preds)) == len(preds):
                         out.append(((*combo, noun), preds))
         out.sort(key=lambda wp: -self.lm.logprob(wp[0]))
         return out
 
+    def _word_evidence(self, scene: _Scene, preds: tuple[str, ...]) -> np.ndarray:
+        """``[E]``: the summed classifier scores of a phrase's predicates on each segment."""
+        idx = [self.model.grounding.cat_index[p] for p in preds if p in self.model.grounding.cat_index]
+        return scene.scores[0][idx].sum(axis=0) if idx else np.zeros(scene.num_segments)
+
+    def _relation_evidence(self, scene: _Scene, words: tuple[str, ...], a: int, b: int) -> float:
+        """The mean score of a relation phrase's relation predicates for (a, b)."""
+        idx = [self.model.grounding.rel_index[r] for w in words
+               if (r := f"{self.vocab.token(w).lemma}{RELATION_SUFFIX}") in self.model.grounding.rel_index]  # fmt: skip
+        return float(scene.scores[1][idx, a, b].mean()) if idx else 0.0
+
     def _segment_phrases(self, scene: _Scene) -> tuple[dict[int, list], dict[int, tuple | None]]:
-        """Per segment: the most probable phrases whose denotation contains it, and the best unique one."""
+        """Per segment: the best phrases (LM plus weighted evidence) that LSP resolves to it, and the best one
+        whose whole denotation is that segment alone."""
         E = scene.num_segments
+        s = self.settings
         fires = {p: scene.fires(p) for _, preds in self._phrases for p in preds}
+        lm = np.array([self.lm.logprob(w) for w, _ in self._phrases])
+        evidence = np.stack([self._word_evidence(scene, preds) for _, preds in self._phrases])  # [P, E]
         contains: dict[int, list] = {e: [] for e in range(E)}
         unique: dict[int, tuple | None] = {e: None for e in range(E)}
-        checks = dict.fromkeys(range(E), 0)
-        k = self.settings.phrases_per_segment
-        everywhere = np.ones(E, dtype=bool)
-        for words, preds in self._phrases:
-            est = np.logical_and.reduce([fires[p] for p in preds]) if self.settings.prefilter else everywhere
-            todo = [e for e in np.flatnonzero(est) if checks[e] < self.settings.max_phrase_checks
-                    and (len(contains[e]) < k or unique[e] is None)]  # fmt: skip
-            if not todo:
-                continue
-            for e in todo:
-                checks[e] += 1
-            one = scene.denote(words, one_object=True)
-            if one is None or not one.any():
-                continue
-            e = int(one.argmax())
-            if len(contains[e]) < k:
-                contains[e].append(words)
-            if unique[e] is None:
-                d = scene.denote(words)
-                if d is not None and d[e] and d.sum() == 1:
-                    unique[e] = words
-            if all(len(contains[e]) >= k and unique[e] is not None for e in range(E)):
-                break
+        for e in range(E):
+            order = np.argsort(-(lm + s.lsp_weight * evidence[:, e]), kind="stable")
+            checks = 0
+            for i in order:
+                words, preds = self._phrases[i]
+                if s.prefilter and not all(fires[p][e] for p in preds):
+                    continue
+                if checks >= s.max_phrase_checks or (len(contains[e]) >= s.phrases_per_segment
+                                                     and unique[e] is not None):  # fmt: skip
+                    break
+                checks += 1
+                one = scene.denote(words, one_object=True)
+                if one is None or not one[e]:
+                    continue
+                if len(contains[e]) < s.phrases_per_segment:
+                    contains[e].append(words)
+                if unique[e] is None:
+                    d = scene.denote(words)
+                    if d is not None and d[e] and d.sum() == 1:
+                        unique[e] = words
+            if not contains[e]:  # no classifier fires here (an untrained model): LSP's word, unfiltered
+                for i in order[: s.max_phrase_checks]:
+                    words = self._phrases[i][0]
+                    one, whole = scene.denote(words, one_object=True), scene.denote(words)
+                    if (one is not None and one[e]) or (whole is not None and whole[e]):
+                        contains[e].append(words)
+                        break
         return contains, unique
 
     def _landmark_options(self, scene: _Scene, e: int, contains: dict, unique: dict, depth: int) -> list:
@@ -185,26 +215,30 @@ class Generator:
         for np_words in contains[target]:
             for art in s.target_articles:
                 head = ((art,) if art else ()) + np_words
+                ev_head = self._word_evidence(scene, self._predicates(np_words))[target]
                 if not relational:
-                    cands.append((self.lm.logprob(head), head, None, {"target": head}))
+                    cands.append((self.lm.logprob(head) + s.lsp_weight * ev_head, head, None, {"target": head}))
                 for rel, _ in self.vocab.relation_phrases:
                     for lm_e in range(scene.num_segments):
                         if lm_e == target:
                             continue
+                        ev_rel = self._relation_evidence(scene, rel, target, lm_e)
                         for lm_words, _ in self._landmark_options(scene, lm_e, contains, unique, depth):
+                            ev_lm = self._word_evidence(scene, self._predicates(lm_words))[lm_e]
                             for lart in s.landmark_articles:
                                 tail = ((lart,) if lart else ()) + lm_words
                                 words = head + rel + tail
                                 parts = {"target": head, "relation": rel, "landmark": tail}
-                                cands.append((self.lm.logprob(words), words, lm_e, parts))
+                                key = self.lm.logprob(words) + s.lsp_weight * (ev_head + ev_rel + ev_lm)
+                                cands.append((key, words, lm_e, parts))
         cands.sort(key=lambda c: -c[0])
         found: list[Description] = []
         fallback: Description | None = None
-        for lp, words, lm_e, parts in cands[: s.max_checks]:
+        for _, words, lm_e, parts in cands[: s.max_checks]:
             ok, d = scene.resolves(words, target)
             if not ok or d is None or not d[target]:
                 continue
-            desc = Description(words, lp, d, target, lm_e, parts)
+            desc = Description(words, self.lm.logprob(words), d, target, lm_e, parts)
             if desc.unique:
                 found.append(desc)
                 if len(found) >= limit:
@@ -213,6 +247,12 @@ class Generator:
                 fallback = desc
         if not found and fallback is not None:
             found.append(fallback)
+        if not found:  # nothing LSP picks the target for: the first whose whole denotation holds it
+            for _, words, lm_e, parts in cands[: s.max_checks]:
+                d = scene.denote(words)
+                if d is not None and d[target]:
+                    found.append(Description(words, self.lm.logprob(words), d, target, lm_e, parts))
+                    break
         return found
 
     def describe(self, features: SceneFeatures, target: int) -> Description | None:
