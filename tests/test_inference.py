@@ -106,3 +106,33 @@ def test_bad_gold_shape_is_named():
     s, _, _ = build_structure(graph, 3, "gold")
     with pytest.raises(ValueError, match="shape"):
         make_solver("lp").solve(s, np.zeros((1, 3)), np.zeros((0, 3, 3)), np.array([True]))
+
+
+@pytest.mark.parametrize("reading", ["literal", "relational"])
+def test_branch_and_bound_matches_the_mip_solver_on_fractional_relaxations(reading):
+    """The exact fallback of the LP path, on the problems where it is needed: those whose LP optimum is not
+    integral (found by solving the relaxation with HiGHS and keeping the fractional ones)."""
+    from lsp_torch.inference.solve import _branch_and_bound, _milp_scipy
+
+    rng = np.random.default_rng(7)
+    highs = make_solver("highs")
+    fractional = 0
+    for text in STATEMENTS:
+        graph = compile_graph(from_string(text))
+        for kind in ProblemKind:
+            s, cats, rels = build_structure(graph, 4, kind, reading)
+            for _ in range(15):
+                cs, rs = rng.normal(size=(len(cats), 4)), rng.normal(size=(len(rels), 4, 4))
+                gold = np.zeros(4, dtype=bool)
+                gold[rng.integers(4)] = True
+                c, b = s.objective(cs, rs, gold), s.rhs_eq(gold)
+                lp = highs._lp(s, c, b)
+                if lp is None or np.abs(lp - np.round(lp)).max() < 1e-6:
+                    continue
+                fractional += 1
+                exact, reference = _branch_and_bound(s, c, b), _milp_scipy(s, c, b)
+                assert (exact is None) == (reference is None)
+                if exact is not None:
+                    assert c @ exact == pytest.approx(c @ reference, abs=1e-6)
+                    assert np.all((exact == 0) | (exact == 1))
+    assert fractional >= 3, "no fractional relaxations were drawn: the test would prove nothing"
