@@ -165,6 +165,7 @@ def train_fold(
 def _fold_job(cfg: DictConfig, index: int, out: Path) -> dict[str, Any]:
     """One fold in a worker process (perception comes from the cache the parent filled)."""
     logging.basicConfig(level=logging.INFO, format="[%(asctime)s][%(name)s][%(levelname)s] - %(message)s")
+    torch.set_num_threads(1)  # one core per fold process: the tensors are small, and the processes share the CPU
     seed_everything(int(cfg.seed))
     corpus, perceived, folds = prepare(cfg)
     return train_fold(cfg, corpus, perceived, folds[index], out)[2]

@@ -12,3 +12,4 @@ min_count: 2            # words and relation phrases seen fewer times in trainin
 min_relation_count: 5   # relation phrases seen fewer times are not generated
 prefilter: true         # try a phrase on a segment only where its words' classifiers fire (false: LSP on every phrase)
 lsp_weight: 1.0         # ranking: log p(z) + lsp_weight * the classifiers' scores of the words on their objects (0: LM only, as the paper)
+solver: highs           # inference during the search (lp, highs, milp): HiGHS needs no compilation per new problem shape

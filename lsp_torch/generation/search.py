@@ -20,6 +20,7 @@ win when it is more probable.
 
 from __future__ import annotations
 
+import copy
 import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -28,6 +29,7 @@ import numpy as np
 
 from lsp_torch.generation.language_model import BigramLM
 from lsp_torch.generation.vocabulary import Vocabulary, build_vocabulary
+from lsp_torch.inference.solve import make_solver
 from lsp_torch.learning.model import LSPModel
 from lsp_torch.perception.features import SceneFeatures
 from lsp_torch.semantics.lexicon import RELATION_SUFFIX
@@ -53,6 +55,7 @@ class GenerationSettings:
     min_count: int = 2  # rarer words are not generated
     min_relation_count: int = 5  # rarer relation phrases are not generated
     prefilter: bool = True  # try a phrase on a segment only where its words' classifiers fire
+    solver: str = "highs"  # LSP's inference during the search: a vertex solver needs no compilation per new shape
     lsp_weight: float = 1.0  # weight of the words' classifier scores on their objects next to log p(z); 0: the paper
 
     def __post_init__(self) -> None:
@@ -125,6 +128,9 @@ class Generator:
     """Describes segments of scenes with one trained model, its fold's LM and vocabulary."""
 
     def __init__(self, model: LSPModel, lm: BigramLM, vocab: Vocabulary, settings: GenerationSettings) -> None:
+        if settings.solver != model.solver.name:
+            model = copy.copy(model)  # the same parameters and structures, another inference back end
+            model.solver = make_solver(settings.solver)
         self.model, self.lm, self.vocab, self.settings = model, lm, vocab, settings
         self._phrases = self._noun_phrases()
 
