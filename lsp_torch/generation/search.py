@@ -159,10 +159,16 @@ class Generator:
         return scene.scores[0][idx].sum(axis=0) if idx else np.zeros(scene.num_segments)
 
     def _relation_evidence(self, scene: _Scene, words: tuple[str, ...], a: int, b: int) -> float:
-        """The mean score of a relation phrase's relation predicates for (a, b)."""
+        """How much more (a, b) scores for a relation phrase's predicates than the scene's other pairs."""
         idx = [self.model.grounding.rel_index[r] for w in words
                if (r := f"{self.vocab.token(w).lemma}{RELATION_SUFFIX}") in self.model.grounding.rel_index]  # fmt: skip
-        return float(scene.scores[1][idx, a, b].mean()) if idx else 0.0
+        E = scene.num_segments
+        if not idx or E < 3:
+            return 0.0
+        r = scene.scores[1][idx]
+        off = ~np.eye(E, dtype=bool)
+        mean_other = (r[:, off].sum(axis=1) - r[:, a, b]) / (off.sum() - 1)
+        return float((r[:, a, b] - mean_other).mean())
 
     def _segment_phrases(self, scene: _Scene) -> tuple[dict[int, list], dict[int, tuple | None]]:
         """Per segment: the best phrases (LM plus weighted evidence) that LSP resolves to it, and the best one
