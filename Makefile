@@ -1,4 +1,4 @@
-# make run   - set up the virtual environment (if needed) and run the main job on the default data
+# make run   - set up the virtual environment (if needed) and run the main job on the default data (synthetic)
 # make test  - set up the virtual environment (if needed) and run the tests (all, slow ones included)
 # make test-fast - the tests without the slow end-to-end runs
 
@@ -8,7 +8,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-$(shell cksum pyproject.toml | cut -d' ' -f1)
 OUT ?= outputs
 
-.PHONY: setup run tables bench test test-fast lint clean
+.PHONY: setup run run-gre3d3 tables bench test test-fast lint clean
 
 $(STAMP): pyproject.toml
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "need $(PYTHON) (Python 3.11: the CPU torch wheel is for 3.11)"; exit 1; }
@@ -20,11 +20,19 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
+# The main job on the default data, the synthetic RGB-D corpus (generated into .cache/ on first use)
 run: setup
-	$(PY) evaluate.py task=perception data=gre3d3 report_path=$(OUT)/perception.json
-	$(PY) evaluate.py task=oracle data=gre3d3 report_path=$(OUT)/oracle.json
-	$(PY) train.py data=gre3d3 run_dir=$(OUT)/train/lsp_det trainer.progress=false
+	$(PY) evaluate.py task=perception report_path=$(OUT)/perception.json
+	$(PY) evaluate.py task=oracle report_path=$(OUT)/oracle.json
+	$(PY) train.py run_dir=$(OUT)/train/lsp_det trainer.progress=false
 	$(PY) generate.py run_dir=$(OUT)/train/lsp_det scene=1 target=o1
+
+# The same on GRE3D3 (read from ../shared)
+run-gre3d3: setup
+	$(PY) evaluate.py task=perception data=gre3d3 report_path=$(OUT)/gre3d3/perception.json
+	$(PY) evaluate.py task=oracle data=gre3d3 report_path=$(OUT)/gre3d3/oracle.json
+	$(PY) train.py data=gre3d3 run_dir=$(OUT)/gre3d3/train/lsp_det trainer.progress=false
+	$(PY) generate.py run_dir=$(OUT)/gre3d3/train/lsp_det scene=1 target=o1
 
 # Tables I, II and III (trains the four model variants on first use; about 15 minutes on 2 cores)
 tables: setup
@@ -32,6 +40,7 @@ tables: setup
 	$(PY) evaluate.py task=generation data=gre3d3 run_dir=$(OUT)/denotation report_path=$(OUT)/generation.json
 
 bench: setup
+	$(PY) benchmarks/synthetic.py --out $(OUT)/bench_synthetic.json
 	$(PY) benchmarks/inference.py --out $(OUT)/bench_inference.json
 	$(PY) benchmarks/train_cv.py --out $(OUT)/bench_train_cv.json
 	$(PY) benchmarks/generation.py --run-dir $(OUT)/denotation/lsp_det --out $(OUT)/bench_generation.json

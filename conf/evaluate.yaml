@@ -1,8 +1,8 @@
-# python evaluate.py task=perception|oracle|denotation|generation data=gre3d3 report_path=F
+# python evaluate.py task=perception|oracle|denotation|generation [data=synthetic|gre3d3] report_path=F
 defaults:
   - _self_
   - paths: default
-  - data: gre3d3
+  - data: synthetic
   - segmentation: auto
   - features: default
   - parser: default

@@ -2,7 +2,7 @@
 defaults:
   - _self_
   - paths: default
-  - data: gre3d3
+  - data: synthetic
   - segmentation: auto
   - features: default
   - parser: default

@@ -80,7 +80,7 @@ def load_fold_model(run_dir: Path, fold: int, solver: str = "lp") -> tuple[LSPMo
 
 def prepare(cfg: DictConfig) -> tuple[Corpus, dict[str, PerceivedScene], list[Fold]]:
     """Corpus, perceived scenes (segmentation and features, cached) and folds."""
-    corpus = corpus_from_cfg(cfg.data)
+    corpus = corpus_from_cfg(cfg)
     perceiver = perceiver_from_cfg(cfg)
     perceived = {sid: perceiver(scene) for sid, scene in corpus.scenes.items()}
     folds = make_folds(corpus, cfg.split, int(cfg.folds), int(cfg.seed))

@@ -18,6 +18,11 @@ from lsp_torch.learning.data import make_instances
 CONF = str(PROJECT_ROOT / "conf")
 
 
+def on_corpus(root) -> list[str]:  # type: ignore[no-untyped-def]
+    """Overrides that train on a GRE3D3-layout folder."""
+    return ["data=gre3d3", f"data.root={root}"]
+
+
 def _compose(name: str, overrides: list[str]):  # type: ignore[no-untyped-def]
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
         return compose(name, overrides=overrides)
@@ -28,7 +33,7 @@ def trained(small_corpus, tmp_path_factory):  # type: ignore[no-untyped-def]
     """LSP+det and LSP, two folds, two epochs, on four GRE3D3 scene groups."""
     run = tmp_path_factory.mktemp("gen_run")
     common = ["trainer.epochs=2", "trainer.eval_every=0", "trainer.progress=false", "folds=2", "n_jobs=1",
-              f"data.root={small_corpus}", "logger=none", f"paths.cache_dir={run / 'cache'}"]  # fmt: skip
+              *on_corpus(small_corpus), "logger=none", f"paths.cache_dir={run / 'cache'}"]  # fmt: skip
     for model in ("lsp_det", "lsp"):
         train(_compose("train", [*common, f"model={model}"]), run / model)
     return run, common

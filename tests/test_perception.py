@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from lsp_torch.perception.boxes import box_containing, iou, match_boxes
-from lsp_torch.perception.features import CAT_BLOCKS, REL_NAMES, scene_features
+from lsp_torch.perception.features import CAT_BLOCKS, REL3D_NAMES, REL_NAMES, scene_features
 from lsp_torch.perception.scene import Perceiver
 from lsp_torch.perception.segmentation import Segment, filter_boxes, segment_rgb
 
@@ -38,7 +38,8 @@ def test_scene_features_shapes_and_blocks(gre3d3):
     img = cv2.imread(str(scene.clean_image))
     segs = segment_rgb(img)
     f = scene_features(img, segs)
-    assert f.cat.shape[0] == 3 and f.rel.shape == (3, 3, len(REL_NAMES))
+    assert f.cat.shape[0] == 3 and f.rel.shape == (3, 3, len(REL_NAMES) + len(REL3D_NAMES))
+    assert not f.rel[..., len(REL_NAMES) :].any() and not f.block("shape3d").any()  # no depth, no 3D terms
     assert set(f.cat_blocks) == set(CAT_BLOCKS)
     hist = f.block("color")
     assert torch_allclose(hist.sum(1), 1.0)

@@ -12,6 +12,11 @@ from lsp_torch.config import PROJECT_ROOT
 from lsp_torch.experiment import train
 
 CONF = str(PROJECT_ROOT / "conf")
+
+
+def on_corpus(root) -> list[str]:  # type: ignore[no-untyped-def]
+    """Overrides that train on a GRE3D3-layout folder."""
+    return ["data=gre3d3", f"data.root={root}"]
 GROUPS = {
     "model": ["lsp", "lsp_det", "lsp_det_relational", "lsp_det_soft"],
     "solver": ["lp", "cvxpy", "highs", "milp"],
@@ -19,6 +24,7 @@ GROUPS = {
     "trainer": ["default", "fast"],
     "logger": ["tensorboard", "none"],
     "experiment": ["oracle_boxes", "by_participant", "smoke"],
+    "data": ["gre3d3", "synthetic"],
 }
 
 
@@ -41,7 +47,7 @@ def test_hparams_search_composes():
 
 @pytest.mark.parametrize("model", GROUPS["model"])
 def test_every_model_runs_a_fast_epoch(model, small_corpus, tmp_path):
-    cfg = _cfg([f"model={model}", "trainer=fast", "folds=2", "fold_subset=[0]", f"data.root={small_corpus}",
+    cfg = _cfg([f"model={model}", "trainer=fast", "folds=2", "fold_subset=[0]", *on_corpus(small_corpus),
                 "logger=none", f"paths.cache_dir={tmp_path / 'cache'}"])  # fmt: skip
     m = train(cfg, tmp_path / "run")
     assert 0.0 <= m["accuracy"] <= 1.0 and m["examples"] > 0
@@ -51,14 +57,14 @@ def test_every_model_runs_a_fast_epoch(model, small_corpus, tmp_path):
 
 @pytest.mark.parametrize("solver", ["cvxpy", "highs", "milp"])
 def test_other_solvers_run_a_fast_epoch(solver, small_corpus, tmp_path):
-    cfg = _cfg([f"solver={solver}", "trainer=fast", "folds=2", "fold_subset=[0]", f"data.root={small_corpus}",
+    cfg = _cfg([f"solver={solver}", "trainer=fast", "folds=2", "fold_subset=[0]", *on_corpus(small_corpus),
                 "logger=none", f"paths.cache_dir={tmp_path / 'cache'}", "model.k_train=2",
                 "model.k_test=2"])  # fmt: skip
     assert 0.0 <= train(cfg, tmp_path / "run")["accuracy"] <= 1.0
 
 
 def test_tensorboard_events_hold_scalars_text_images_and_hparams(small_corpus, tmp_path):
-    cfg = _cfg(["trainer=fast", "trainer.eval_every=1", "folds=2", "fold_subset=[0]", f"data.root={small_corpus}",
+    cfg = _cfg(["trainer=fast", "trainer.eval_every=1", "folds=2", "fold_subset=[0]", *on_corpus(small_corpus),
                 "logger.images=2", f"paths.cache_dir={tmp_path / 'cache'}"])  # fmt: skip
     train(cfg, tmp_path / "run")
     fold = EventAccumulator(str(tmp_path / "run" / "tensorboard" / "fold0"), size_guidance={"images": 0})
@@ -77,7 +83,7 @@ def test_tensorboard_events_hold_scalars_text_images_and_hparams(small_corpus, t
 
 def test_resume_continues_after_interruption(small_corpus, tmp_path):
     base = ["trainer.epochs=2", "trainer.eval_every=0", "trainer.progress=false", "folds=2", "fold_subset=[0]",
-            f"data.root={small_corpus}", "logger=none", f"paths.cache_dir={tmp_path / 'cache'}"]  # fmt: skip
+            *on_corpus(small_corpus), "logger=none", f"paths.cache_dir={tmp_path / 'cache'}"]  # fmt: skip
     full = train(_cfg(base), tmp_path / "full")
     train(_cfg([*base, "trainer.epochs=1"]), tmp_path / "cut")
     (tmp_path / "cut" / "fold0" / "model.pt").unlink()  # as if killed before the fold finished
@@ -93,7 +99,7 @@ def test_sweep_runs_through_the_joblib_launcher(small_corpus, tmp_path):
 
     run = subprocess.run(
         [sys.executable, "train.py", "-m", "model=lsp,lsp_det", "trainer=fast", "folds=2", "fold_subset=[0]",
-         "n_jobs=1", "logger=none", f"data.root={small_corpus}", f"paths.cache_dir={tmp_path / 'cache'}",
+         "n_jobs=1", "logger=none", *on_corpus(small_corpus), f"paths.cache_dir={tmp_path / 'cache'}",
          f"hydra.sweep.dir={tmp_path / 'multirun'}"],
         cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900,
     )  # fmt: skip

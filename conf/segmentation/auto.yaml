@@ -1,4 +1,5 @@
-# Segmentation from pixels (region growing over colour, convex merging), never looking at the annotation.
+# Segmentation from pixels, never looking at the annotation: RGB (region growing over colour, convex merging)
+# for images without depth, RGB-D (below) for scenes with a depth image.
 mode: auto
 match_iou: 0.5
 params:
@@ -11,3 +12,15 @@ params:
   gap: 3
   min_area: 150
   max_aspect: 10.0
+# RGB-D scenes (a depth/ image and a camera): region growing over depth neighbours (section VI-A)
+depth:
+  plane_tolerance: 0.008
+  ransac_iterations: 200
+  depth_step: 0.012
+  color_step: 10.0
+  hue_degrees: 14.0
+  box_gap: 0.035
+  min_region: 40
+  min_area: 150
+  max_aspect: 10.0
+  max_depth: 3.0

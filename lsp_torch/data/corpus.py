@@ -16,7 +16,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-__all__ = ["AnnotatedObject", "Corpus", "CorpusError", "Example", "Scene", "SkippedRow", "load_corpus"]
+import numpy as np
+
+__all__ = ["AnnotatedObject", "Corpus", "CorpusError", "Example", "Scene", "SkippedRow", "Track", "load_corpus"]
 
 log = logging.getLogger(__name__)
 
@@ -24,7 +26,8 @@ log = logging.getLogger(__name__)
 PARTICIPANT_COLUMNS = ("subjid", "participant", "speaker")
 SCENE_COLUMNS = ("sceneid", "scene")
 TEXT_COLUMNS = ("desc", "text", "description")
-OPTIONAL_COLUMNS = {"cleaned": ("cleaned",), "pattern": ("pattern",), "target": ("target", "targetid")}
+OPTIONAL_COLUMNS = {"cleaned": ("cleaned",), "pattern": ("pattern",), "target": ("target", "targetid"),
+                    "track": ("track",)}
 
 
 class CorpusError(ValueError):
@@ -81,11 +84,21 @@ class Example:
     target: str
     pattern: str = ""
     cleaned: str = ""
+    track: str = ""  # id of the pointing gesture's skeleton track (``tracks.json``), when there is one
 
     @property
     def relational(self) -> bool:
         """Whether the description uses a spatial relation (``rel`` in its attribute pattern)."""
         return "rel" in self.pattern.split()
+
+
+@dataclass(frozen=True)
+class Track:
+    """A pointing gesture: right elbow and hand joints per frame, in camera coordinates (metres)."""
+
+    elbow: np.ndarray  # [T, 3]
+    hand: np.ndarray  # [T, 3]
+    target: str | None = None  # what the person meant to point at (evaluation only)
 
 
 @dataclass(frozen=True)
@@ -103,9 +116,21 @@ class Corpus:
     scenes: dict[str, Scene]
     examples: list[Example]
     skipped: list[SkippedRow]
+    _tracks: dict[str, Track] | None = field(default=None, repr=False)
 
     def scene_of(self, example: Example) -> Scene:
         return self.scenes[example.scene_id]
+
+    def track(self, example: Example) -> Track | None:
+        """The skeleton track of the example's pointing gesture, if the corpus has one for it."""
+        if not example.track:
+            return None
+        if self._tracks is None:
+            self._tracks = _read_tracks(self.root)
+        if example.track not in self._tracks:
+            raise CorpusError(f"{self.root / 'descriptions.csv'} row {example.row}: track {example.track!r} "
+                              f"is not in {self.root / 'tracks.json'}")  # fmt: skip
+        return self._tracks[example.track]
 
     def __len__(self) -> int:
         return len(self.examples)
@@ -121,14 +146,18 @@ def _find_column(header: list[str], names: tuple[str, ...], path: Path, required
     return None
 
 
-def _read_scenes(root: Path) -> tuple[str, dict[str, Scene]]:
-    path = root / "scenes.json"
+def _read_json(path: Path, missing: str = "missing") -> Any:
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
+        return json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError as e:
-        raise CorpusError(f"{path}: missing") from e
+        raise CorpusError(f"{path}: {missing}") from e
     except json.JSONDecodeError as e:
         raise CorpusError(f"{path}: not valid JSON ({e})") from e
+
+
+def _read_scenes(root: Path) -> tuple[str, dict[str, Scene]]:
+    path = root / "scenes.json"
+    data = _read_json(path)
     if "scenes" not in data or not isinstance(data["scenes"], dict):
         raise CorpusError(f"{path}: expected a top-level 'scenes' object")
     scenes = {}
@@ -168,6 +197,21 @@ def _read_scenes(root: Path) -> tuple[str, dict[str, Scene]]:
         except (KeyError, TypeError, ValueError) as e:
             raise CorpusError(f"{where}: bad or missing field ({e!r})") from e
     return str(data.get("corpus", root.name)), scenes
+
+
+def _read_tracks(root: Path) -> dict[str, Track]:
+    path = root / "tracks.json"
+    data = _read_json(path, "missing, but descriptions.csv names tracks")
+    tracks = {}
+    for tid, t in data.items():
+        try:
+            elbow, hand = np.asarray(t["elbow"], float), np.asarray(t["hand"], float)
+        except (KeyError, TypeError, ValueError) as e:
+            raise CorpusError(f"{path}: track {tid!r}: bad or missing field ({e!r})") from e
+        if elbow.ndim != 2 or elbow.shape[1] != 3 or elbow.shape != hand.shape:
+            raise CorpusError(f"{path}: track {tid!r}: elbow and hand must both be [frames, 3]")
+        tracks[str(tid)] = Track(elbow, hand, t.get("target"))
+    return tracks
 
 
 def _check_images(scenes: dict[str, Scene]) -> None:
@@ -233,6 +277,7 @@ def load_corpus(root: str | Path, check_images: bool = True) -> Corpus:
                 target=target,  # type: ignore[arg-type]
                 pattern=cell(row, c_opt["pattern"]),
                 cleaned=cell(row, c_opt["cleaned"]),
+                track=cell(row, c_opt["track"]),
             )
         )
     if skipped:

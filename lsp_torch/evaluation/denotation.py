@@ -17,7 +17,7 @@ from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 from omegaconf import DictConfig, OmegaConf
 
-from lsp_torch.config import PROJECT_ROOT, resolve_path
+from lsp_torch.config import PROJECT_ROOT, data_root, gold_lexicon_path, resolve_path
 from lsp_torch.evaluation.baselines import PhraseSVM, memorise_accuracy, random_accuracy
 from lsp_torch.evaluation.gold import GoldLexicon
 from lsp_torch.evaluation.probes import ProbePool
@@ -36,7 +36,8 @@ VARIANTS = ("lsp_det", "lsp_det_relational", "lsp_det_soft", "lsp")
 def _variant_cfg(cfg: DictConfig, variant: str) -> DictConfig:
     """The training config of one model variant, sharing data, split, segmentation and seed with ``cfg``."""
     overrides = [f"model={variant}", f"split={cfg.split}", f"seed={cfg.seed}", f"folds={cfg.folds}",
-                 f"segmentation={cfg.segmentation.mode}", f"data.root={resolve_path(cfg.data.root)}",
+                 f"segmentation={cfg.segmentation.mode}", f"data={cfg.data.name}", f"data.root={data_root(cfg)}",
+                 f"data.gold_lexicon={gold_lexicon_path(cfg)}",
                  f"paths.cache_dir={resolve_path(cfg.paths.cache_dir)}", f"solver={cfg.solver.name}"]  # fmt: skip
     overrides += list(cfg.task.get("train_overrides", []))
     if GlobalHydra.instance().is_initialized():
@@ -66,7 +67,7 @@ def denotation_task(cfg: DictConfig) -> dict:
     variants = list(cfg.task.get("variants", VARIANTS))
     corpus, perceived, folds = prepare(cfg)
     features = {sid: p.features for sid, p in perceived.items()}
-    gold = GoldLexicon.load(resolve_path(cfg.data.gold_lexicon))
+    gold = GoldLexicon.load(gold_lexicon_path(cfg))
     for v in variants:
         vdir = Path(run_dir) / v
         if not all(fold_model_path(vdir, f.index).is_file() for f in folds):

@@ -17,7 +17,7 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from lsp_torch.config import resolve_path
+from lsp_torch.config import gold_lexicon_path, resolve_path
 from lsp_torch.data.corpus import Corpus
 from lsp_torch.evaluation.gold import GoldLexicon
 from lsp_torch.evaluation.judge import Judgement, aggregate, dice, judge
@@ -63,7 +63,7 @@ def generation_task(cfg: DictConfig) -> dict[str, Any]:
     run_dir = resolve_path(cfg.run_dir) if cfg.get("run_dir") else resolve_path(cfg.paths.output_dir) / "denotation"
     variants = list(cfg.task.get("variants", VARIANTS))
     corpus, perceived, folds = prepare(cfg)
-    gold = GoldLexicon.load(resolve_path(cfg.data.gold_lexicon))
+    gold = GoldLexicon.load(gold_lexicon_path(cfg))
     settings = generation_settings(cfg)
     patterns = scene_patterns(corpus)
     for v in variants:

@@ -5,7 +5,8 @@ meaning of the first of their words found under ``type``, ``color``, ``size`` or
 predicate ``w-rel`` takes the relation that has ``w`` as a one-word phrase ("on", "atop", "beside"), else the one
 relation whose phrases contain ``w`` ("top" in "on top of", "front" in "in front of"); words shared by several
 relations' phrases ("of", "to") have no gold meaning. Predicates without a gold meaning are false everywhere.
-The derived relations and locations follow the lexicon's ``derived`` rules; "middle" (not defined there) is
+The derived relations and locations follow the lexicon's ``derived`` rules (a scene marked
+``relations_complete``, such as a synthetic 3D one, lists every relation instead); "middle" (not defined there) is
 the object that is neither the left-most nor the right-most.
 """
 
@@ -73,6 +74,11 @@ def gold_relation(scene: Scene, relation: str) -> torch.Tensor:
     n = len(ids)
     m = torch.zeros(n, n, dtype=torch.bool)
     listed = {(a, r, b) for a, r, b in scene.relations}
+    if scene.extra.get("relations_complete"):  # a 3D scene lists every relation that holds
+        for i, a in enumerate(ids):
+            for j, b in enumerate(ids):
+                m[i, j] = (a, relation, b) in listed or (relation == "below" and (b, "on-top-of", a) in listed)
+        return m
     cx = _centre_x(scene)
     for i, a in enumerate(ids):
         for j, b in enumerate(ids):

@@ -2,6 +2,9 @@
 
 Object recall and precision count one-to-one matches at IoU >= ``match_iou``; target recall is over
 examples; examples whose target has no segment, or whose pointed-at segment is not the target's, are counted.
+With skeleton tracks, ``pointing_accuracy`` is over the tracks that dwell on an object (the share that pick
+the segment of the object meant), and ``no_dwell_silent`` over those that never do (the share that pick
+nothing, as the 15-frame rule should).
 """
 
 from __future__ import annotations
@@ -26,6 +29,9 @@ class PerceptionReport:
     objects: int
     segments: int
     per_scene: list[dict]
+    pointing_accuracy: float | None = None
+    no_dwell_silent: float | None = None
+    tracks: int = 0
 
     def as_report(self) -> dict:
         return {
@@ -36,6 +42,9 @@ class PerceptionReport:
                 "examples_without_target_segment": self.examples_without_target_segment,
                 "pointing_agreement": self.pointing_agreement,
                 "pointed_not_target": self.pointed_not_target,
+                "pointing_accuracy": self.pointing_accuracy,
+                "no_dwell_silent": self.no_dwell_silent,
+                "tracks": self.tracks,
                 "scenes": self.scenes,
                 "objects": self.objects,
                 "segments": self.segments,
@@ -58,13 +67,22 @@ def perception_report(corpus: Corpus, perceiver: Perceiver) -> PerceptionReport:
             {"scene": sid, "objects": len(scene.objects), "segments": p.num_segments,
              "matched": len(p.object_segment), "pointed": p.pointed}
         )  # fmt: skip
-    with_target = agree = 0
+    with_target = agree = dwell = dwell_right = idle = idle_silent = 0
     for ex in corpus.examples:
         p = perceived[ex.scene_id]
         seg = p.segment_of(ex.target)
+        track = corpus.track(ex)
+        pointed = p.pointed_by(track)
+        if track is not None and track.target is None:
+            idle += 1
+            idle_silent += pointed is None
+        elif track is not None:
+            dwell += 1
+            meant = p.segment_of(track.target)
+            dwell_right += meant is not None and pointed == meant
         if seg is not None:
             with_target += 1
-            agree += p.pointed == seg
+            agree += pointed == seg
     n = max(len(corpus.examples), 1)
     return PerceptionReport(
         object_recall=matched / max(objects, 1),
@@ -77,4 +95,7 @@ def perception_report(corpus: Corpus, perceiver: Perceiver) -> PerceptionReport:
         objects=objects,
         segments=segments,
         per_scene=per_scene,
+        pointing_accuracy=dwell_right / dwell if dwell else None,
+        no_dwell_silent=idle_silent / idle if idle else None,
+        tracks=dwell + idle,
     )

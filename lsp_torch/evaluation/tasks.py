@@ -6,7 +6,7 @@ from collections.abc import Callable
 
 from omegaconf import DictConfig, OmegaConf
 
-from lsp_torch.config import corpus_from_cfg, perceiver_from_cfg, resolve_path
+from lsp_torch.config import corpus_from_cfg, gold_lexicon_path, perceiver_from_cfg
 from lsp_torch.evaluation.gold import GoldLexicon
 from lsp_torch.evaluation.oracle import oracle_check
 from lsp_torch.evaluation.perception_report import perception_report
@@ -15,7 +15,7 @@ __all__ = ["TASKS", "run_task"]
 
 
 def perception_task(cfg: DictConfig) -> dict:
-    corpus = corpus_from_cfg(cfg.data)
+    corpus = corpus_from_cfg(cfg)
     report = perception_report(corpus, perceiver_from_cfg(cfg)).as_report()
     report["corpus"] = {"name": corpus.name, "examples": len(corpus), "skipped_rows": len(corpus.skipped)}
     report["segmentation_mode"] = cfg.segmentation.mode
@@ -23,8 +23,8 @@ def perception_task(cfg: DictConfig) -> dict:
 
 
 def oracle_task(cfg: DictConfig) -> dict:
-    corpus = corpus_from_cfg(cfg.data)
-    gold = GoldLexicon.load(resolve_path(cfg.data.gold_lexicon))
+    corpus = corpus_from_cfg(cfg)
+    gold = GoldLexicon.load(gold_lexicon_path(cfg))
     result = oracle_check(
         corpus,
         gold,

@@ -1,7 +1,8 @@
 """Training and test instances: an utterance, a perceived scene and the denotation to learn or to predict.
 
-The training denotation is the segment the pointing gesture indicates (the arrow tip), never the annotated
-target; evaluation compares predictions with the segment matched to the annotated target. Identical
+The training denotation is the segment the pointing gesture indicates (the skeleton track, or the arrow tip
+where there are no tracks), never the annotated target; evaluation compares predictions with the segment
+matched to the annotated target. Identical
 (utterance, scene, denotation) triples are merged into one instance with a weight.
 """
 
@@ -42,12 +43,13 @@ def make_instances(
     for n, (ex, toks) in enumerate(zip(examples, tokens, strict=True)):
         scene = corpus.scene_of(ex)
         p = perceived[ex.scene_id] if isinstance(perceived, dict) else perceived(scene)
+        pointed = p.pointed_by(corpus.track(ex))
         gold = None
-        if p.pointed is not None:
+        if pointed is not None:
             gold = np.zeros(p.num_segments, dtype=bool)
-            gold[p.pointed] = True
+            gold[pointed] = True
         target = p.segment_of(ex.target)
-        key = (tuple(t.text.lower() for t in toks), ex.scene_id, p.pointed, target) if merge else (n,)
+        key = (tuple(t.text.lower() for t in toks), ex.scene_id, pointed, target) if merge else (n,)
         if key in out:
             inst = out[key]
             inst.weight += 1

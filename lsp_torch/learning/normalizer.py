@@ -44,6 +44,12 @@ class FeatureNormalizer:
 
     def __call__(self, f: SceneFeatures) -> tuple[torch.Tensor, torch.Tensor]:
         """Normalised ``[E, D_cat]`` and ``[E, E, D_rel]`` features."""
+        if f.cat.shape[1] != self.cat_mean.shape[0] or f.rel.shape[-1] != self.rel_mean.shape[0]:
+            raise ValueError(
+                f"features of {f.cat.shape[1]} category / {f.rel.shape[-1]} relation dimensions, but the model was "
+                f"fitted on {self.cat_mean.shape[0]} / {self.rel_mean.shape[0]}: it comes from an older feature "
+                "layout; train it again (trainer.retrain=true)"
+            )
         return (f.cat - self.cat_mean) * self.cat_scale, (f.rel - self.rel_mean) * self.rel_scale
 
     def state_dict(self) -> dict[str, torch.Tensor]:

@@ -5,7 +5,10 @@ greyed out, an RGB colour histogram of its pixels, and box geometry normalised b
 largest segment (size words need geometry: HOG and colour alone only reach 0.82 on GRE3D3 sizes). Each block is
 normalised on its own scale so that no block drowns the others.
 Relation features: overlap, centre and edge offsets normalised by box sizes, distance, size ratio and the
-contact of one box's bottom edge with the other's top.
+contact of one box's bottom edge with the other's top. When segments come from depth (their ``box3d`` in the
+table frame), both gain metric terms: the 3D extent of each segment, and per pair support (one resting on the
+other), height difference, distance and the sideways and depth offsets in metres; they are zero without depth,
+so RGB and RGB-D scenes share one feature layout.
 """
 
 from __future__ import annotations
@@ -18,7 +21,8 @@ import torch
 
 from lsp_torch.perception.segmentation import Segment
 
-__all__ = ["FeatureParams", "SceneFeatures", "scene_features", "CAT_BLOCKS", "REL_NAMES", "GEOMETRY_NAMES"]
+__all__ = ["FeatureParams", "SceneFeatures", "scene_features", "CAT_BLOCKS", "REL_NAMES", "REL3D_NAMES",
+           "GEOMETRY_NAMES"]
 
 GEOMETRY_NAMES = (
     "area", "width", "height", "centre_x", "centre_y", "left", "top", "right", "bottom",
@@ -29,7 +33,9 @@ REL_NAMES = (
     "left_minus_right", "right_minus_left", "top_minus_bottom", "bottom_minus_top", "bottom_minus_bottom",
     "distance", "log_area_ratio", "horizontal_overlap", "contact_on_top", "contact_below",
 )  # fmt: skip
-CAT_BLOCKS = ("hog", "color", "geometry")
+REL3D_NAMES = ("support_3d", "height_difference_3d", "distance_3d", "dx_3d", "dz_3d")
+SHAPE3D_NAMES = ("width_3d", "height_3d", "depth_3d")
+CAT_BLOCKS = ("hog", "color", "geometry", "shape3d")
 
 
 @dataclass(frozen=True)
@@ -156,6 +162,28 @@ def _pairs(boxes: np.ndarray, width: int, height: int) -> np.ndarray:
     return out
 
 
+def _pairs_3d(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """``[E, E, len(REL3D_NAMES)]`` metric terms of (first=row, second=column) from table-frame boxes."""
+    a = lambda v: v[:, None]  # noqa: E731
+    b = lambda v: v[None, :]  # noqa: E731
+    c = (lo + hi) / 2
+    ox = np.clip(np.minimum(a(hi[:, 0]), b(hi[:, 0])) - np.maximum(a(lo[:, 0]), b(lo[:, 0])), 0, None)
+    oz = np.clip(np.minimum(a(hi[:, 2]), b(hi[:, 2])) - np.maximum(a(lo[:, 2]), b(lo[:, 2])), 0, None)
+    first_area = np.maximum((hi[:, 0] - lo[:, 0]) * (hi[:, 2] - lo[:, 2]), 1e-6)
+    resting = np.exp(-(((a(lo[:, 1]) - b(hi[:, 1])) / 0.015) ** 2)) * (a(lo[:, 1]) > 0.01)
+    feats = [
+        resting * ox * oz / a(first_area),
+        a(c[:, 1]) - b(c[:, 1]),
+        np.linalg.norm(c[:, None, :] - c[None, :, :], axis=-1),
+        a(c[:, 0]) - b(c[:, 0]),
+        a(c[:, 2]) - b(c[:, 2]),
+    ]
+    out = np.stack(feats, axis=2)
+    idx = np.arange(len(lo))
+    out[idx, idx] = 0.0
+    return out
+
+
 def scene_features(
     image_bgr: np.ndarray, segments: list[Segment], params: FeatureParams | None = None
 ) -> SceneFeatures:
@@ -172,13 +200,23 @@ def scene_features(
         np.stack([_color_hist(rgb, s, p.color_bins) for s in segments]) if segments else np.zeros((0, p.color_bins**3))
     )
     geom = _geometry(boxes, areas, width, height) if segments else np.zeros((0, len(GEOMETRY_NAMES)))
-    blocks = {"hog": hogs, "color": colors, "geometry": geom}
+    has_3d = bool(segments) and all(s.box3d is not None for s in segments)
+    if has_3d:
+        lo = np.array([s.box3d[0] for s in segments], dtype=np.float64)  # type: ignore[index]
+        hi = np.array([s.box3d[1] for s in segments], dtype=np.float64)  # type: ignore[index]
+        shape3d = hi - lo
+    else:
+        shape3d = np.zeros((len(segments), len(SHAPE3D_NAMES)))
+    blocks = {"hog": hogs, "color": colors, "geometry": geom, "shape3d": shape3d}
     slices, start = {}, 0
     for name in CAT_BLOCKS:
         slices[name] = slice(start, start + blocks[name].shape[1])
         start += blocks[name].shape[1]
     cat = np.concatenate([blocks[n] for n in CAT_BLOCKS], axis=1)
     rel = _pairs(boxes, width, height) if segments else np.zeros((0, 0, len(REL_NAMES)))
+    n = len(segments)
+    rel3d = _pairs_3d(lo, hi) if has_3d else np.zeros((n, n, len(REL3D_NAMES)))
+    rel = np.concatenate([rel, rel3d], axis=2)
     return SceneFeatures(
         cat=torch.tensor(cat, dtype=torch.float32),
         rel=torch.tensor(rel, dtype=torch.float32),

@@ -1,7 +1,9 @@
 """A perceived scene: segments, features, the pointed-at segment and the segments matched to the annotation.
 
 This is the one entry point from a corpus scene to tensors; results are cached per image file content and
-settings under the project's ``.cache/`` so that repeated runs and sweeps do not segment again.
+settings under the project's ``.cache/`` so that repeated runs and sweeps do not segment again. A scene with a
+depth image (and its camera) is segmented in RGB-D (``rgbd.py``) and pointed at by skeleton tracks
+(``pointing.py``); one without, in RGB, pointed at by the arrow tip.
 """
 
 from __future__ import annotations
@@ -15,16 +17,19 @@ import cv2
 import numpy as np
 import torch
 
-from lsp_torch.data.corpus import CorpusError, Scene
+from lsp_torch.data.corpus import CorpusError, Scene, Track
 from lsp_torch.io import atomic_torch_save
 from lsp_torch.perception.boxes import box_containing, match_boxes
 from lsp_torch.perception.features import FeatureParams, SceneFeatures, scene_features
+from lsp_torch.perception.pointing import MIN_FRAMES, pointed_segment
+from lsp_torch.perception.rgbd import DepthParams, TableFrame, segment_rgbd
 from lsp_torch.perception.segmentation import Segment, SegmentationParams, oracle_segments, segment_rgb
 
 __all__ = ["PerceivedScene", "Perceiver", "read_image", "SEGMENTATION_MODES"]
 
 SEGMENTATION_MODES = ("auto", "oracle")
-CACHE_VERSION = 2
+CACHE_VERSION = 3
+POINTING_MARGIN = 0.005
 
 
 @dataclass
@@ -34,12 +39,29 @@ class PerceivedScene:
     scene_id: str
     segments: list[Segment]
     features: SceneFeatures
-    pointed: int | None  # segment indicated by the pointing gesture (arrow tip), the training denotation
+    pointed: int | None  # segment indicated by the arrow tip (scenes without tracks), the training denotation
     object_segment: dict[str, int]  # annotated object id -> matched segment (IoU >= threshold)
+    frame: TableFrame | None = None  # the table frame of an RGB-D scene, in which segments have 3D boxes
 
     @property
     def num_segments(self) -> int:
         return len(self.segments)
+
+    def pointed_by(
+        self, track: Track | None, min_frames: int = MIN_FRAMES, margin: float = POINTING_MARGIN
+    ) -> int | None:
+        """The segment a gesture points at: its skeleton track cast against the segments' 3D boxes (grown by
+        ``margin`` metres: a box holds only the surface the camera sees) when there is one, else the scene's
+        arrow tip."""
+        if track is None:
+            return self.pointed
+        if self.frame is None or any(s.box3d is None for s in self.segments):
+            raise CorpusError(f"scene {self.scene_id}: a skeleton track needs RGB-D segments with 3D boxes")
+        if not self.segments:
+            return None
+        lo = np.array([s.box3d[0] for s in self.segments]) - margin  # type: ignore[index]
+        hi = np.array([s.box3d[1] for s in self.segments]) + margin  # type: ignore[index]
+        return pointed_segment(self.frame.to_table(track.elbow), self.frame.to_table(track.hand), lo, hi, min_frames)
 
     def segment_of(self, object_id: str) -> int | None:
         return self.object_segment.get(object_id)
@@ -57,7 +79,7 @@ def read_image(path: Path) -> np.ndarray:
 
 def _pack(seg: Segment) -> dict:
     mask = None if seg.mask is None else (seg.mask.shape, np.packbits(seg.mask))
-    return {"box": seg.box, "mask": mask, "source": seg.source}
+    return {"box": seg.box, "mask": mask, "source": seg.source, "box3d": seg.box3d}
 
 
 def _unpack(blob: dict) -> Segment:
@@ -65,7 +87,21 @@ def _unpack(blob: dict) -> Segment:
     if blob["mask"] is not None:
         shape, bits = blob["mask"]
         mask = np.unpackbits(bits, count=int(np.prod(shape))).reshape(shape).astype(bool)
-    return Segment(box=tuple(blob["box"]), mask=mask, source=blob["source"])
+    return Segment(box=tuple(blob["box"]), mask=mask, source=blob["source"], box3d=blob.get("box3d"))
+
+
+def read_depth(scene: Scene) -> tuple[np.ndarray, dict] | None:
+    """The scene's 16-bit depth image and camera intrinsics, or None for an RGB-only scene."""
+    if scene.depth_image is None:
+        return None
+    camera = scene.extra.get("camera")
+    if not isinstance(camera, dict) or not {"fx", "fy", "cx", "cy"} <= set(camera):
+        raise CorpusError(f"{scene.depth_image}: scene {scene.id} has a depth image but no camera "
+                          "(fx, fy, cx, cy) in scenes.json")  # fmt: skip
+    depth = cv2.imread(str(scene.depth_image), cv2.IMREAD_UNCHANGED)
+    if depth is None or depth.ndim != 2 or depth.dtype != np.uint16:
+        raise CorpusError(f"{scene.depth_image}: not a single-channel 16-bit depth image")
+    return depth, camera
 
 
 class Perceiver:
@@ -78,22 +114,29 @@ class Perceiver:
         features: FeatureParams | None = None,
         match_iou: float = 0.5,
         cache_dir: str | Path | None = None,
+        depth: DepthParams | None = None,
     ) -> None:
         if mode not in SEGMENTATION_MODES:
             raise ValueError(f"segmentation mode must be one of {SEGMENTATION_MODES}, got {mode!r}")
         self.mode = mode
         self.segmentation = segmentation or SegmentationParams()
         self.features = features or FeatureParams()
+        self.depth = depth or DepthParams()
         self.match_iou = match_iou
         self.cache_dir = Path(cache_dir) if cache_dir is not None else None
         self._memory: dict[str, PerceivedScene] = {}
 
     def _key(self, scene: Scene) -> str:
         h = hashlib.sha1(scene.clean_image.read_bytes())
+        if scene.depth_image is not None:
+            h.update(scene.depth_image.read_bytes())
         settings = {
             "v": CACHE_VERSION,
             "mode": self.mode,
             "seg": asdict(self.segmentation),
+            "depth": asdict(self.depth) if scene.depth_image is not None else None,
+            "user_depth": scene.extra.get("user_depth"),
+            "camera": scene.extra.get("camera"),
             "feat": asdict(self.features),
             "oracle": [o.bbox for o in scene.objects] if self.mode == "oracle" else None,
         }
@@ -109,22 +152,30 @@ class Perceiver:
         path = self.cache_dir / "perception" / f"{key}.pt" if self.cache_dir else None
         segments: list[Segment]
         feats: SceneFeatures
+        frame: TableFrame | None = None
         if path is not None and path.is_file():
             blob = torch.load(path, weights_only=False)
             segments, feats = [_unpack(s) for s in blob["segments"]], blob["features"]
+            frame = blob.get("frame")
         else:
             image = read_image(scene.clean_image)
+            depth = read_depth(scene)
+            auto = None
+            if depth is not None:
+                user = scene.extra.get("user_depth")
+                auto, frame = segment_rgbd(image, depth[0], depth[1], self.depth,
+                                           float(user) if user is not None else None)  # fmt: skip
             if self.mode == "oracle":
-                segments = oracle_segments(scene, image, self.segmentation, self.match_iou)
+                segments = oracle_segments(scene, image, self.segmentation, self.match_iou, auto)
             else:
-                segments = segment_rgb(image, self.segmentation)
+                segments = auto if auto is not None else segment_rgb(image, self.segmentation)
             feats = scene_features(image, segments, self.features)
             if path is not None:
-                atomic_torch_save({"segments": [_pack(s) for s in segments], "features": feats}, path)
+                atomic_torch_save({"segments": [_pack(s) for s in segments], "features": feats, "frame": frame}, path)
         boxes = [s.box for s in segments]
         matched = match_boxes([o.bbox for o in scene.objects], boxes, self.match_iou)
         object_segment = {scene.objects[i].id: j for i, j in matched.items()}
         pointed = box_containing(scene.arrow_tip, boxes) if scene.arrow_tip is not None else None
-        result = PerceivedScene(scene.id, segments, feats, pointed, object_segment)
+        result = PerceivedScene(scene.id, segments, feats, pointed, object_segment, frame)
         self._memory[key] = result
         return result

@@ -45,6 +45,7 @@ class Segment:
     box: tuple[int, int, int, int]
     mask: np.ndarray | None = None  # bool [H, W]
     source: str = "auto"  # "auto" or the annotated object id for oracle segments
+    box3d: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None  # table frame, RGB-D only
 
     @property
     def area(self) -> int:
@@ -143,16 +144,18 @@ def segment_rgb(image_bgr: np.ndarray, params: SegmentationParams | None = None)
 
 
 def oracle_segments(scene: Scene, image_bgr: np.ndarray | None = None, params: SegmentationParams | None = None,
-                    match_iou: float = 0.5) -> list[Segment]:  # fmt: skip
+                    match_iou: float = 0.5, auto: list[Segment] | None = None) -> list[Segment]:  # fmt: skip
     """The annotated boxes as segments, in annotation order.
 
     The box is the annotation's; the pixels inside it that belong to the object (which the colour histogram and
     HOG read) come from the automatic segment matching the box, clipped to it, when there is one (IoU ≥
-    ``match_iou``), else the whole box. Without the image, every mask is the whole box.
+    ``match_iou``), else the whole box. Without the image, every mask is the whole box. ``auto`` gives the
+    automatic segments when they are already known (RGB-D scenes, whose 3D boxes the oracle segments keep).
     """
     from lsp_torch.perception.boxes import match_boxes
 
-    auto = segment_rgb(image_bgr, params) if image_bgr is not None else []
+    if auto is None:
+        auto = segment_rgb(image_bgr, params) if image_bgr is not None else []
     matched = match_boxes([o.bbox for o in scene.objects], [s.box for s in auto], match_iou)
     h_img, w_img = (image_bgr.shape[:2] if image_bgr is not None else (scene.height, scene.width))
     segs = []
@@ -161,9 +164,12 @@ def oracle_segments(scene: Scene, image_bgr: np.ndarray | None = None, params: S
         box = np.zeros((h_img, w_img), dtype=bool)
         box[max(y, 0) : y + h, max(x, 0) : x + w] = True
         mask = box
+        box3d = None
         if i in matched and auto[matched[i]].mask is not None:
             clipped = auto[matched[i]].mask & box
             if clipped.any():
                 mask = clipped
-        segs.append(Segment(box=(x, y, w, h), mask=mask, source=obj.id))
+        if i in matched:
+            box3d = auto[matched[i]].box3d
+        segs.append(Segment(box=(x, y, w, h), mask=mask, source=obj.id, box3d=box3d))
     return segs

@@ -1,0 +1,260 @@
+"""The synthetic RGB-D corpus: determinism, the layout on disk, relation geometry, speakers, RGB-D
+segmentation and its filters, 3D features, pointing and the 15-frame rule, and ``data=synthetic``."""
+
+from __future__ import annotations
+
+import filecmp
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hydra import compose, initialize_config_dir
+
+from lsp_torch.config import PROJECT_ROOT, corpus_from_cfg, data_root, gold_lexicon_path
+from lsp_torch.data.corpus import CorpusError, load_corpus
+from lsp_torch.evaluation.gold import GoldLexicon, gold_relation
+from lsp_torch.evaluation.oracle import oracle_check
+from lsp_torch.evaluation.perception_report import perception_report
+from lsp_torch.perception.boxes import match_boxes
+from lsp_torch.perception.features import REL3D_NAMES, REL_NAMES
+from lsp_torch.perception.pointing import pointed_segment
+from lsp_torch.perception.rgbd import segment_rgbd
+from lsp_torch.perception.scene import Perceiver
+from lsp_torch.synthetic.corpus import GeneratorSettings, generate_corpus, generate_scene
+from lsp_torch.synthetic.render import RenderSettings, render
+from lsp_torch.synthetic.scenes import Layout, PlacedObject, make_pencil, relations
+from lsp_torch.synthetic.shapes import object_primitives
+from lsp_torch.synthetic.speakers import SPEAKERS, SpeakerProfile, describe
+
+CONF = str(PROJECT_ROOT / "conf")
+
+
+@pytest.fixture(scope="module")
+def synthetic(tmp_path_factory) -> Path:
+    """Forty generated scenes (three descriptions each)."""
+    return generate_corpus(GeneratorSettings(scenes=40), tmp_path_factory.mktemp("syn") / "corpus", workers=2)
+
+
+def _obj(oid: str, category: str, x: float, z: float, color: str = "red", support: PlacedObject | None = None,
+         size: str = "large") -> PlacedObject:  # fmt: skip
+    prims, (hx, h, hz) = object_primitives(category, 1.0 if size == "large" else 0.68)
+    y = support.half[1] if support is not None else 0.0
+    o = PlacedObject(oid, category, color, size, np.array([x, y, z]), 0.0, prims, (hx, h, hz))
+    o.support = support.id if support is not None else None
+    return o
+
+
+def test_same_seed_gives_byte_identical_files_whatever_the_workers(tmp_path: Path) -> None:
+    g = GeneratorSettings(scenes=5, seed=3)
+    a = generate_corpus(g, tmp_path / "a", workers=1, progress=False)
+    b = generate_corpus(g, tmp_path / "b", workers=2, progress=False)
+    files = sorted(p.relative_to(a) for p in a.rglob("*") if p.is_file())
+    assert len(files) == 4 + 3 * 5  # csv, scenes, tracks, lexicon; 3 images a scene; none left over
+    assert {str(f) for f in files} == {str(p.relative_to(b)) for p in b.rglob("*") if p.is_file()}
+    _, mismatch, errors = filecmp.cmpfiles(a, b, [str(f) for f in files], shallow=False)
+    assert not mismatch and not errors
+    c = generate_corpus(replace(g, seed=4), tmp_path / "c", workers=1, progress=False)
+    assert (c / "descriptions.csv").read_bytes() != (a / "descriptions.csv").read_bytes()
+
+
+def test_an_interrupted_generation_resumes_from_the_scenes_written(tmp_path: Path) -> None:
+    g = GeneratorSettings(scenes=4)
+    full = generate_corpus(g, tmp_path / "full", workers=1, progress=False)
+    partial = tmp_path / "resumed.partial"
+    generate_corpus(replace(g, scenes=2), tmp_path / "first_two", workers=1, progress=False)
+    (partial / "parts").mkdir(parents=True)
+    for sid in ("1", "2"):  # scenes 1 and 2 already written when the run stopped
+        for folder in ("stimuli", "stimuli_clean", "depth"):
+            (partial / folder).mkdir(exist_ok=True)
+            (partial / folder / f"{sid}.png").write_bytes((tmp_path / "first_two" / folder / f"{sid}.png").read_bytes())
+        scene = generate_scene(g, int(sid) - 1)
+        meta = {k: scene[k] for k in ("id", "entry", "rows", "tracks")}
+        (partial / "parts" / f"{sid}.json").write_text(json.dumps(meta))
+    resumed = generate_corpus(g, tmp_path / "resumed", workers=1, progress=False)
+    assert (resumed / "descriptions.csv").read_bytes() == (full / "descriptions.csv").read_bytes()
+    assert not partial.exists()
+
+
+def test_reading_back_what_was_written(synthetic: Path) -> None:
+    corpus = load_corpus(synthetic)
+    assert len(corpus.scenes) == 40 and len(corpus) == 120 and not corpus.skipped
+    assert {e.participant for e in corpus.examples} <= set(SPEAKERS)
+    scene = corpus.scenes["7"]
+    assert scene.depth_image is not None and scene.depth_image.is_file()
+    assert {"fx", "fy", "cx", "cy"} <= set(scene.extra["camera"]) and scene.extra["user_depth"] > 1.0
+    ex = corpus.examples[0]
+    track = corpus.track(ex)
+    assert track is not None and track.elbow.shape == track.hand.shape and track.elbow.shape[1] == 3
+    raw = (synthetic / "descriptions.csv").read_bytes()
+    assert b"\r" in raw and b"\n" not in raw  # GRE3D3's old Mac line endings
+    for o in scene.objects:
+        lo, hi = o.extra["box3d"]
+        assert all(h > lo_ for lo_, h in zip(lo, hi, strict=True)) and o.type and o.color and o.size
+    relational = sum(e.relational for e in corpus.examples) / len(corpus)
+    assert 0.15 < relational < 0.7
+
+
+def test_bad_track_reference_and_depth_without_camera_are_named(synthetic: Path, tmp_path: Path) -> None:
+    import shutil
+
+    bad = tmp_path / "bad"
+    shutil.copytree(synthetic, bad)
+    text = (bad / "descriptions.csv").read_bytes().decode("latin-1").replace(",1-0\r", ",nope\r", 1)
+    (bad / "descriptions.csv").write_bytes(text.encode("latin-1"))
+    corpus = load_corpus(bad)
+    with pytest.raises(CorpusError, match=r"row 2: track 'nope'"):
+        corpus.track(corpus.examples[0])
+    scenes = json.loads((bad / "scenes.json").read_text())
+    del scenes["scenes"]["1"]["camera"]
+    (bad / "scenes.json").write_text(json.dumps(scenes))
+    with pytest.raises(CorpusError, match="no camera"):
+        Perceiver()(load_corpus(bad).scenes["1"])
+
+
+def test_relations_follow_geometry_on_hand_built_scenes() -> None:
+    book = _obj("o0", "book", -0.2, 0.3)
+    mug = _obj("o1", "mug", -0.2, 0.3, support=book, size="small")
+    can = _obj("o2", "can", 0.2, 0.32)
+    bowl = _obj("o3", "bowl", 0.2, 0.55)
+    near = _obj("o4", "box", 0.03, 0.3)
+    rels = set(relations([book, mug, can, bowl, near], next_to=0.09))
+    assert ("o1", "on-top-of", "o0") in rels
+    assert not any(r[0] == "o1" and r[2] == "o0" and r[1] != "on-top-of" for r in rels)
+    assert ("o0", "left-of", "o2") in rels and ("o2", "right-of", "o0") in rels
+    assert ("o2", "in-front-of", "o3") in rels and ("o3", "behind", "o2") in rels
+    assert ("o4", "next-to", "o0") in rels and ("o0", "next-to", "o4") in rels
+    assert ("o0", "next-to", "o2") not in rels  # 0.4 m apart
+    assert ("o1", "next-to", "o4") not in rels  # stacked objects are not next to the table's
+
+
+def test_gold_relations_of_a_3d_scene_come_from_its_list(synthetic: Path) -> None:
+    corpus = load_corpus(synthetic)
+    scene = next(s for s in corpus.scenes.values() if any(r == "on-top-of" for _, r, _ in s.relations))
+    on = gold_relation(scene, "on-top-of")
+    below = gold_relation(scene, "below")
+    assert on.any() and torch_equal(below, on.T)
+    a, _, b = next(t for t in scene.relations if t[1] == "on-top-of")
+    assert not gold_relation(scene, "left-of")[scene.object_index(a), scene.object_index(b)]
+
+
+def torch_equal(a, b) -> bool:  # type: ignore[no-untyped-def]
+    return bool((a == b).all())
+
+
+def test_speakers_use_determiners_relations_and_recognition_errors() -> None:
+    rng = np.random.default_rng(0)
+    green_book = _obj("o0", "book", -0.2, 0.3, color="green")
+    red_book = _obj("o1", "book", 0.2, 0.3, color="red")
+    mug = _obj("o2", "mug", -0.2, 0.3, color="orange", support=green_book, size="small")
+    objs = [green_book, red_book, mug]
+    rels = relations(objs)
+    plain = SpeakerProfile("plain", overspecify=0.0, underspecify=0.0, relational=0.0, a_for_unique=0.0)
+    assert describe(rng, plain, green_book, objs, rels, 0.0, 0.0).text == "the green book"
+    assert describe(rng, plain, mug, objs, rels, 0.0, 0.0).text == "the mug"
+    talker = replace(plain, relational=10.0)
+    utt = describe(rng, talker, mug, objs, rels, 1.0, 0.0)
+    assert utt.text.startswith("the mug ") and "book" in utt.text and "rel" in utt.pattern.split()
+    there = replace(plain, frames={"there is {np_a} on the table": 1.0})
+    assert describe(rng, there, mug, objs, rels, 0.0, 0.0).text == "there is an orange mug on the table" or \
+        describe(rng, there, mug, objs, rels, 0.0, 0.0).text == "there is a mug on the table"  # fmt: skip
+    noisy = [describe(rng, plain, green_book, objs, rels, 0.0, 1.0) for _ in range(20)]
+    assert all(u.cleaned == "the green book" for u in noisy) and all(u.text != u.cleaned for u in noisy)
+
+
+def _hand_scene(objects: list[PlacedObject], clutter: list[PlacedObject] | None = None):  # type: ignore[no-untyped-def]
+    rs = RenderSettings()
+    shot = render(Layout(objects, clutter or []), rs, np.random.default_rng(0))
+    return shot, rs.camera()
+
+
+def test_rgbd_segmentation_filters_thin_boxes_and_segments_behind_the_user() -> None:
+    box = _obj("o0", "box", -0.1, 0.3, color="blue")
+    far = _obj("o1", "can", 0.15, 0.9, color="green")  # at the far end of the table
+    pencil = make_pencil(0.05, 0.12)
+    shot, cam = _hand_scene([box, far], [pencil])
+    bgr = shot.rgb[:, :, ::-1].copy()
+    z_far = float(cam.world_to_camera(far.position)[2])
+    segs, _ = segment_rgbd(bgr, shot.depth_mm, cam.intrinsics(), user_depth=z_far + 0.5)
+    gt = [_visible_box(shot.instance == i) for i in range(2)]
+    assert len(segs) == 2 and len(match_boxes(gt, [s.box for s in segs])) == 2  # the pencil (1:20) is dropped
+    segs, _ = segment_rgbd(bgr, shot.depth_mm, cam.intrinsics(), user_depth=z_far - 0.1)
+    assert len(segs) == 1 and match_boxes(gt[:1], [s.box for s in segs]) == {0: 0}  # the can is behind the user
+    from lsp_torch.perception.rgbd import DepthParams
+
+    loose = DepthParams(max_aspect=40.0)
+    segs, _ = segment_rgbd(bgr, shot.depth_mm, cam.intrinsics(), loose, user_depth=z_far + 0.5)
+    assert len(segs) == 3  # without the aspect-ratio filter the pencil is a segment
+
+
+def _visible_box(mask: np.ndarray) -> tuple[int, int, int, int]:
+    ys, xs = np.nonzero(mask)
+    return int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1)
+
+
+def test_rgbd_segmentation_finds_the_generated_objects(synthetic: Path) -> None:
+    corpus = load_corpus(synthetic)
+    report = perception_report(corpus, Perceiver()).as_report()["segmentation"]
+    assert report["object_recall"] >= 0.95 and report["object_precision"] >= 0.9
+    assert report["pointing_accuracy"] >= 0.93 and report["no_dwell_silent"] in (None, 1.0)
+
+
+def test_rgbd_scenes_get_3d_relation_features(synthetic: Path) -> None:
+    corpus = load_corpus(synthetic)
+    scene = next(s for s in corpus.scenes.values() if any(r == "on-top-of" for _, r, _ in s.relations))
+    p = Perceiver()(scene)
+    a, _, b = next(t for t in scene.relations if t[1] == "on-top-of")
+    i, j = p.segment_of(a), p.segment_of(b)
+    assert i is not None and j is not None
+    rel = p.features.rel
+    assert rel.shape[2] == len(REL_NAMES) + len(REL3D_NAMES)
+    support = len(REL_NAMES) + REL3D_NAMES.index("support_3d")
+    height = len(REL_NAMES) + REL3D_NAMES.index("height_difference_3d")
+    assert rel[i, j, support] > 0.3 and rel[j, i, support] < 0.05 and rel[i, j, height] > 0.02
+    assert p.features.block("shape3d").abs().sum() > 0
+
+
+def test_the_15_frame_rule() -> None:
+    lo, hi = np.array([[0.0, 0.0, 0.0], [0.3, 0.0, 0.0]]), np.array([[0.1, 0.1, 0.1], [0.4, 0.1, 0.1]])
+    elbow_at = lambda x: np.array([x, 0.5, 0.45])  # noqa: E731
+    hand_at = lambda x: np.array([x, 0.4, 0.35])  # noqa: E731  (straight down towards the box at x)
+
+    def track(xs: list[float]) -> tuple[np.ndarray, np.ndarray]:
+        return np.array([elbow_at(x) for x in xs]), np.array([hand_at(x) for x in xs])
+
+    away = [2.0] * 5
+    assert pointed_segment(*track(away + [0.05] * 16 + away), lo, hi, smoothing=1) == 0
+    assert pointed_segment(*track(away + [0.05] * 15 + away), lo, hi, smoothing=1) is None  # 15 is not more
+    broken = [0.05] * 10 + [2.0] + [0.05] * 10
+    assert pointed_segment(*track(broken), lo, hi, smoothing=1) is None
+    switching = [0.05] * 10 + [0.35] * 20
+    assert pointed_segment(*track(switching), lo, hi, smoothing=1) == 1
+
+
+def test_oracle_checks_on_a_generated_corpus(synthetic: Path) -> None:
+    corpus = load_corpus(synthetic)
+    r = oracle_check(corpus, GoldLexicon.load(synthetic / "gold_lexicon.json"))
+    assert r.parse_coverage >= 0.98 and r.accuracy >= 0.9
+
+
+def test_data_synthetic_generates_on_first_use_and_reuses_the_cache(tmp_path: Path) -> None:
+    overrides = ["data=synthetic", "data.generator.scenes=3", f"paths.cache_dir={tmp_path}"]
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        cfg = compose("train", overrides=overrides)
+        other = compose("train", overrides=[*overrides, "data.generator.seed=9"])
+    root = data_root(cfg)
+    assert root.parent == tmp_path / "synthetic" and (root / "scenes.json").is_file()
+    stamp = (root / "descriptions.csv").stat().st_mtime_ns
+    assert len(corpus_from_cfg(cfg)) == 9 and (root / "descriptions.csv").stat().st_mtime_ns == stamp
+    assert gold_lexicon_path(cfg) == root / "gold_lexicon.json"
+    assert data_root(other) != root
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        assert compose("train").data.name == "synthetic"  # python train.py with no arguments
+
+
+def test_unknown_generator_settings_are_refused() -> None:
+    with pytest.raises(ValueError, match="unknown speakers"):
+        GeneratorSettings.from_dict({"speakers": {"nobody": 1.0}})
+    with pytest.raises(ValueError, match="unknown synthetic generator settings"):
+        GeneratorSettings.from_dict({"scenez": 3})
