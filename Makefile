@@ -8,7 +8,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-$(shell cksum pyproject.toml | cut -d' ' -f1)
 OUT ?= outputs
 
-.PHONY: setup run run-gre3d3 tables bench test test-fast lint clean
+.PHONY: setup browser run run-gre3d3 interact tables bench test test-fast lint clean
 
 $(STAMP): pyproject.toml
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "need $(PYTHON) (Python 3.11: the CPU torch wheel is for 3.11)"; exit 1; }
@@ -34,6 +34,10 @@ run-gre3d3: setup
 	$(PY) train.py data=gre3d3 run_dir=$(OUT)/gre3d3/train/lsp_det trainer.progress=false
 	$(PY) generate.py run_dir=$(OUT)/gre3d3/train/lsp_det scene=1 target=o1
 
+# The interactive page on http://127.0.0.1:8000 (from an empty model; RUN=outputs/train/lsp_det to start trained)
+interact: setup
+	$(PY) interact.py $(if $(RUN),run_dir=$(RUN))
+
 # Tables I, II and III (trains the four model variants on first use; about 15 minutes on 2 cores)
 tables: setup
 	$(PY) evaluate.py task=denotation data=gre3d3 run_dir=$(OUT)/denotation report_path=$(OUT)/denotation.json
@@ -41,18 +45,29 @@ tables: setup
 
 bench: setup
 	$(PY) benchmarks/synthetic.py --out $(OUT)/bench_synthetic.json
+	$(PY) benchmarks/interactive.py --out $(OUT)/bench_interactive.json
 	$(PY) benchmarks/inference.py --out $(OUT)/bench_inference.json
 	$(PY) benchmarks/train_cv.py --out $(OUT)/bench_train_cv.json
 	$(PY) benchmarks/generation.py --run-dir $(OUT)/denotation/lsp_det --out $(OUT)/bench_generation.json
 
-test: setup
+# Debian's Chromium and ChromeDriver for the browser tests, espeak-ng for spoken descriptions (installed as root
+# with apt-get when missing; elsewhere install them yourself)
+browser:
+	@if [ ! -x /usr/bin/chromium ] || [ ! -x /usr/bin/chromedriver ] || ! command -v espeak-ng >/dev/null 2>&1; then \
+	  if command -v apt-get >/dev/null 2>&1 && [ "$$(id -u)" = 0 ]; then \
+	    apt-get install -y --no-install-recommends chromium chromium-driver espeak-ng >/dev/null 2>&1 || \
+	    { apt-get update >/dev/null && apt-get install -y --no-install-recommends chromium chromium-driver espeak-ng >/dev/null; }; \
+	  else echo "browser tests need /usr/bin/chromium and /usr/bin/chromedriver (Debian: chromium chromium-driver)"; fi; \
+	fi
+
+test: setup browser
 	$(PY) -m pytest
 
 test-fast: setup
 	$(PY) -m pytest -m "not slow"
 
 lint: setup
-	$(PY) -m ruff check lsp_torch tests benchmarks train.py evaluate.py generate.py
+	$(PY) -m ruff check lsp_torch tests benchmarks train.py evaluate.py generate.py interact.py
 
 clean:
 	rm -rf $(VENV) .cache outputs

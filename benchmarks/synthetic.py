@@ -26,6 +26,7 @@ from omegaconf import OmegaConf  # noqa: E402
 from lsp_torch.config import generator_settings  # noqa: E402
 from lsp_torch.data.corpus import load_corpus  # noqa: E402
 from lsp_torch.evaluation.perception_report import perception_report  # noqa: E402
+from lsp_torch.io import atomic_write_json  # noqa: E402
 from lsp_torch.perception.boxes import match_boxes  # noqa: E402
 from lsp_torch.perception.scene import Perceiver, read_image  # noqa: E402
 from lsp_torch.perception.segmentation import segment_rgb  # noqa: E402
@@ -103,8 +104,7 @@ def main() -> None:
     }
     print(json.dumps(report, indent=2))
     if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(json.dumps(report, indent=2) + "\n")
+        atomic_write_json(args.out, report)
 
 
 if __name__ == "__main__":

@@ -62,6 +62,11 @@ def data_root(cfg: DictConfig) -> Path:
 
 
 def corpus_from_cfg(cfg: DictConfig) -> Corpus:
+    """The corpus of ``cfg.data``: a folder in the corpus layout, or an interaction log (``format: interactions``)."""
+    if cfg.data.get("format") == "interactions":
+        from lsp_torch.data.interactions import load_interactions
+
+        return load_interactions(data_root(cfg))
     return load_corpus(data_root(cfg))
 
 

@@ -27,7 +27,7 @@ PARTICIPANT_COLUMNS = ("subjid", "participant", "speaker")
 SCENE_COLUMNS = ("sceneid", "scene")
 TEXT_COLUMNS = ("desc", "text", "description")
 OPTIONAL_COLUMNS = {"cleaned": ("cleaned",), "pattern": ("pattern",), "target": ("target", "targetid"),
-                    "track": ("track",)}
+                    "track": ("track",), "point_x": ("point_x",), "point_y": ("point_y",)}
 
 
 class CorpusError(ValueError):
@@ -85,6 +85,7 @@ class Example:
     pattern: str = ""
     cleaned: str = ""
     track: str = ""  # id of the pointing gesture's skeleton track (``tracks.json``), when there is one
+    point: tuple[float, float] | None = None  # a pixel of the pointed-at segment (a click), when there is one
 
     @property
     def relational(self) -> bool:
@@ -214,6 +215,13 @@ def _read_tracks(root: Path) -> dict[str, Track]:
     return tracks
 
 
+def _point(x: str, y: str) -> tuple[float, float] | None:
+    try:
+        return (float(x), float(y)) if x and y else None
+    except ValueError:
+        return None
+
+
 def _check_images(scenes: dict[str, Scene]) -> None:
     for scene in scenes.values():
         if not scene.clean_image.is_file():
@@ -278,6 +286,7 @@ def load_corpus(root: str | Path, check_images: bool = True) -> Corpus:
                 pattern=cell(row, c_opt["pattern"]),
                 cleaned=cell(row, c_opt["cleaned"]),
                 track=cell(row, c_opt["track"]),
+                point=_point(cell(row, c_opt["point_x"]), cell(row, c_opt["point_y"])),
             )
         )
     if skipped:

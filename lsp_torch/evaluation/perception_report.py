@@ -72,7 +72,7 @@ def perception_report(corpus: Corpus, perceiver: Perceiver) -> PerceptionReport:
         p = perceived[ex.scene_id]
         seg = p.segment_of(ex.target)
         track = corpus.track(ex)
-        pointed = p.pointed_by(track)
+        pointed = p.pointed_by(track, ex.point)
         if track is not None and track.target is None:
             idle += 1
             idle_silent += pointed is None

@@ -271,6 +271,8 @@ class Generator:
         """The most probable description of segment ``target`` that LSP resolves to it (None if none)."""
         if not 0 <= target < features.num_segments:
             raise ValueError(f"target segment {target} out of range (the scene has {features.num_segments})")
+        if not self._phrases:
+            return None  # no noun seen often enough to describe anything with (a model that has just started)
         scene = _Scene(self.model, self.vocab, features)
         contains, unique = self._segment_phrases(scene)
         if features.num_segments < 2 and self.settings.mode == "relational":

@@ -43,7 +43,7 @@ def make_instances(
     for n, (ex, toks) in enumerate(zip(examples, tokens, strict=True)):
         scene = corpus.scene_of(ex)
         p = perceived[ex.scene_id] if isinstance(perceived, dict) else perceived(scene)
-        pointed = p.pointed_by(corpus.track(ex))
+        pointed = p.pointed_by(corpus.track(ex), ex.point)
         gold = None
         if pointed is not None:
             gold = np.zeros(p.num_segments, dtype=bool)

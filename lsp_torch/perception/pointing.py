@@ -4,9 +4,12 @@ frames."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-__all__ = ["ray_box_distances", "frame_hits", "pointed_segment", "smooth_joints", "MIN_FRAMES"]
+__all__ = ["ray_box_distances", "frame_hits", "pointed_segment", "pointing_trace", "PointingTrace", "smooth_joints",
+           "MIN_FRAMES"]
 
 MIN_FRAMES = 15
 SMOOTHING = 3
@@ -44,9 +47,18 @@ def smooth_joints(joints: np.ndarray, window: int) -> np.ndarray:
     return np.stack([np.convolve(pad[:, k], kernel, mode="valid") for k in range(joints.shape[1])], 1)
 
 
-def pointed_segment(elbow: np.ndarray, hand: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-                    min_frames: int = MIN_FRAMES, smoothing: int = SMOOTHING) -> int | None:  # fmt: skip
-    """The first box the ray stays on for more than ``min_frames`` consecutive frames, else None.
+@dataclass
+class PointingTrace:
+    """Per frame the box hit (-1 for none); the frame at which the rule fired and the box it picked."""
+
+    hits: np.ndarray
+    fired_at: int | None
+    segment: int | None
+
+
+def pointing_trace(elbow: np.ndarray, hand: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                   min_frames: int = MIN_FRAMES, smoothing: int = SMOOTHING) -> PointingTrace:  # fmt: skip
+    """The first box the ray stays on for more than ``min_frames`` consecutive frames, with the per-frame hits.
 
     Joints and boxes must be in one frame (the table frame of ``rgbd.py`` for segments); joints are smoothed
     over ``smoothing`` frames first."""
@@ -54,9 +66,15 @@ def pointed_segment(elbow: np.ndarray, hand: np.ndarray, lo: np.ndarray, hi: np.
     hand = smooth_joints(np.asarray(hand, float), smoothing)
     hits = frame_hits(elbow, hand, np.asarray(lo, float), np.asarray(hi, float))
     run, last = 0, -1
-    for h in hits:
+    for f, h in enumerate(hits):
         run = run + 1 if h == last else 1
         last = h
         if h >= 0 and run > min_frames:
-            return int(h)
-    return None
+            return PointingTrace(hits, f, int(h))
+    return PointingTrace(hits, None, None)
+
+
+def pointed_segment(elbow: np.ndarray, hand: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                    min_frames: int = MIN_FRAMES, smoothing: int = SMOOTHING) -> int | None:  # fmt: skip
+    """The box picked by the rule of :func:`pointing_trace`, else None."""
+    return pointing_trace(elbow, hand, lo, hi, min_frames, smoothing).segment

@@ -21,7 +21,7 @@ from lsp_torch.data.corpus import CorpusError, Scene, Track
 from lsp_torch.io import atomic_torch_save
 from lsp_torch.perception.boxes import box_containing, match_boxes
 from lsp_torch.perception.features import FeatureParams, SceneFeatures, scene_features
-from lsp_torch.perception.pointing import MIN_FRAMES, pointed_segment
+from lsp_torch.perception.pointing import MIN_FRAMES, PointingTrace, pointing_trace
 from lsp_torch.perception.rgbd import DepthParams, TableFrame, segment_rgbd
 from lsp_torch.perception.segmentation import Segment, SegmentationParams, oracle_segments, segment_rgb
 
@@ -48,20 +48,32 @@ class PerceivedScene:
         return len(self.segments)
 
     def pointed_by(
-        self, track: Track | None, min_frames: int = MIN_FRAMES, margin: float = POINTING_MARGIN
+        self,
+        track: Track | None,
+        point: tuple[float, float] | None = None,
+        min_frames: int = MIN_FRAMES,
+        margin: float = POINTING_MARGIN,
     ) -> int | None:
         """The segment a gesture points at: its skeleton track cast against the segments' 3D boxes (grown by
-        ``margin`` metres: a box holds only the surface the camera sees) when there is one, else the scene's
-        arrow tip."""
+        ``margin`` metres: a box holds only the surface the camera sees) when there is one, else the segment
+        holding ``point`` (a click), else the scene's arrow tip."""
+        if track is None and point is not None:
+            return box_containing(point, [s.box for s in self.segments])
         if track is None:
             return self.pointed
         if self.frame is None or any(s.box3d is None for s in self.segments):
             raise CorpusError(f"scene {self.scene_id}: a skeleton track needs RGB-D segments with 3D boxes")
         if not self.segments:
             return None
-        lo = np.array([s.box3d[0] for s in self.segments]) - margin  # type: ignore[index]
-        hi = np.array([s.box3d[1] for s in self.segments]) + margin  # type: ignore[index]
-        return pointed_segment(self.frame.to_table(track.elbow), self.frame.to_table(track.hand), lo, hi, min_frames)
+        return self.trace(track, min_frames, margin).segment
+
+    def trace(self, track: Track, min_frames: int = MIN_FRAMES, margin: float = POINTING_MARGIN) -> PointingTrace:
+        """Per-frame hits of a skeleton track on this scene's segments, and what the 15-frame rule picks."""
+        if self.frame is None or any(s.box3d is None for s in self.segments):
+            raise CorpusError(f"scene {self.scene_id}: a skeleton track needs RGB-D segments with 3D boxes")
+        lo = np.array([s.box3d[0] for s in self.segments]).reshape(-1, 3) - margin  # type: ignore[index]
+        hi = np.array([s.box3d[1] for s in self.segments]).reshape(-1, 3) + margin  # type: ignore[index]
+        return pointing_trace(self.frame.to_table(track.elbow), self.frame.to_table(track.hand), lo, hi, min_frames)
 
     def segment_of(self, object_id: str) -> int | None:
         return self.object_segment.get(object_id)

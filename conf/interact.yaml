@@ -1,0 +1,37 @@
+# python interact.py [run_dir=RUN] [data=gre3d3|synthetic] [source=corpus|images|rgbd source_root=DIR] [port=8000]
+defaults:
+  - paths: default
+  - data: synthetic
+  - segmentation: auto
+  - features: default
+  - parser: default
+  - model: lsp_det
+  - solver: lp
+  - generation: default
+  - _self_
+
+seed: 0
+source: corpus       # corpus: the scenes of data=...; images: a folder of images; rgbd: color/, depth/, intrinsics.json
+source_root: null
+run_dir: null        # a training run to start from (its fold `fold`); null: an empty model that grows as people talk
+fold: 0
+log_dir: ${paths.output_dir}/interactions   # interactions.jsonl, the scenes used, and the online model (model.pt)
+host: 127.0.0.1
+port: 8000
+max_text: 300        # characters
+speak: true          # read descriptions aloud through espeak-ng when it is installed
+generation:
+  min_count: 1           # a model taught interactively starts from a handful of utterances
+  min_relation_count: 2
+online:
+  steps: 3           # subgradient steps per example
+  replay: 8          # earlier examples mixed into each step
+  lr: 0.3
+  l2: 0.3
+
+hydra:
+  output_subdir: null
+  run:
+    dir: ${paths.output_dir}/interact/${now:%Y-%m-%d_%H-%M-%S}
+  job:
+    chdir: false

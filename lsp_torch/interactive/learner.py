@@ -1,0 +1,244 @@
+"""Learning online from people's examples, in a background worker, with replay and atomic checkpoints.
+
+Each example is one (utterance, scene, pointed-at segment). The worker takes it from a queue, grows the lexicon
+and the predicate set when the utterance brings new words (weights of known predicates and parse features are
+kept), and takes a few subgradient steps of the max-margin objective on the example together with a replay
+sample of earlier ones. After each example the model, the texts and the number of the last example learned
+are written atomically, so a restart resumes from there and learns what the log holds beyond it.
+"""
+
+from __future__ import annotations
+
+import logging
+import queue
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from lsp_torch.generation.search import Description, GenerationSettings, Generator, fit_generator
+from lsp_torch.io import atomic_torch_save
+from lsp_torch.learning.data import Instance
+from lsp_torch.learning.model import LSPModel, ModelSettings
+from lsp_torch.learning.normalizer import FeatureNormalizer
+from lsp_torch.learning.trainer import hinge_terms
+from lsp_torch.perception.features import SceneFeatures
+from lsp_torch.semantics.lexicon import NOUN_CATEGORIES, induce_lexicon
+from lsp_torch.semantics.tokens import tokenize_many
+
+__all__ = ["OnlineSettings", "OnlineLearner", "Taught"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class OnlineSettings:
+    """``conf/interact.yaml``, ``online``."""
+
+    steps: int = 3  # subgradient steps per new example
+    replay: int = 8  # earlier examples in each step's minibatch
+    lr: float = 0.3
+    l2: float = 0.3
+    min_tag_share: float = 0.2
+    noun_categories: tuple[str, ...] = NOUN_CATEGORIES
+    seed: int = 0
+
+
+@dataclass
+class Taught:
+    """An example for the learner: the log record's sequence number, text, scene and pointed-at segment."""
+
+    seq: int
+    text: str
+    scene: str
+    segment: int
+    num_segments: int
+
+
+def grow(model: LSPModel, texts: list[str], settings: OnlineSettings) -> LSPModel:
+    """The model with the lexicon induced from ``texts``; known predicates and parse features keep their weights."""
+    lexicon = induce_lexicon(texts, model.settings.determiners, settings.min_tag_share, settings.noun_categories)
+    old = model.grounding
+    new = LSPModel(lexicon, model.normalizer, int(old.cat_weight.shape[1]), int(old.rel_weight.shape[1]),
+                   model.settings, model.solver, seed=settings.seed)  # fmt: skip
+    with torch.no_grad():
+        g = new.grounding
+        for name, i in g.cat_index.items():
+            if name in old.cat_index:
+                g.cat_weight[i] = old.cat_weight[old.cat_index[name]]
+                g.cat_bias[i] = old.cat_bias[old.cat_index[name]]
+        for name, i in g.rel_index.items():
+            if name in old.rel_index:
+                g.rel_weight[i] = old.rel_weight[old.rel_index[name]]
+                g.rel_bias[i] = old.rel_bias[old.rel_index[name]]
+        for name, i in new.parse_scorer.index.items():
+            j = model.parse_scorer.index.get(name)
+            if j is not None:
+                new.parse_scorer.weight[i] = model.parse_scorer.weight[j]
+    return new
+
+
+def empty_model(settings: ModelSettings, normalizer: FeatureNormalizer, d_cat: int, d_rel: int,
+                solver: str = "lp") -> LSPModel:  # fmt: skip
+    """A model that knows no words yet (its lexicon grows as people talk)."""
+    return LSPModel(induce_lexicon([], settings.determiners), normalizer, d_cat, d_rel, settings, solver)
+
+
+class OnlineLearner:
+    """Owns the live model; ``submit`` queues an example, the worker learns it; reads take the lock."""
+
+    def __init__(self, model: LSPModel, settings: OnlineSettings, generation: GenerationSettings,
+                 features: Callable[[str], SceneFeatures], checkpoint: Path, texts: list[str] | None = None,
+                 learned: int = 0) -> None:  # fmt: skip
+        self.model = model
+        self.settings = settings
+        self.generation = generation
+        self.features = features
+        self.checkpoint = Path(checkpoint)
+        self.texts: list[str] = list(texts or [])
+        self.learned = learned  # sequence number of the last example learned
+        self.version = 0
+        self.replay: list[Instance] = []
+        self.lock = threading.RLock()
+        self._queue: queue.Queue[Taught | None] = queue.Queue()
+        self._optimizer = torch.optim.Adagrad(model.parameters(), lr=settings.lr)
+        self._generator: tuple[int, Generator] | None = None
+        self._rng = np.random.default_rng(settings.seed)
+        self._thread: threading.Thread | None = None
+        self._stopping = threading.Event()
+        self.errors: list[str] = []
+        self._words = {t.text.lower() for toks in tokenize_many(self.texts) for t in toks} if self.texts else set()
+
+    # ---------------------------------------------------------------- persistence
+    @classmethod
+    def restore(cls, path: Path, solver: str, settings: OnlineSettings, generation: GenerationSettings,
+                features: Callable[[str], SceneFeatures]) -> OnlineLearner:  # fmt: skip
+        blob = torch.load(path, weights_only=False)
+        model = LSPModel.from_state_dict(blob["model"], solver)
+        learner = cls(model, settings, generation, features, path, blob["texts"], int(blob["learned"]))
+        learner.version = int(blob.get("version", 0))
+        return learner
+
+    def save(self) -> None:
+        with self.lock:
+            blob = {"model": self.model.state_dict(), "texts": self.texts, "learned": self.learned,
+                    "version": self.version}  # fmt: skip
+            atomic_torch_save(blob, self.checkpoint)
+
+    # ---------------------------------------------------------------- the worker
+    def start(self) -> None:
+        self._thread = threading.Thread(target=self._run, name="online-learner", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        """Stop after the example being learned; queued ones stay in the log and are learned after a restart."""
+        if self._thread is not None:
+            self._stopping.set()
+            self._queue.put(None)
+            self._thread.join(timeout=120)
+
+    def submit(self, item: Taught) -> None:
+        self._queue.put(item)
+
+    def remember(self, item: Taught) -> None:
+        """An example learned before a restart: back into the replay buffer without new steps."""
+        self.replay.append(self._instance(item))
+
+    @property
+    def pending(self) -> int:
+        return self._queue.qsize()
+
+    def wait(self, timeout: float = 60.0) -> bool:
+        """Block until every submitted example is learned (for tests and benchmarks)."""
+        done = threading.Event()
+        self._queue.put(_Marker(done))  # type: ignore[arg-type]
+        return done.wait(timeout)
+
+    def _run(self) -> None:
+        while True:
+            item = self._queue.get()
+            if item is None or self._stopping.is_set():
+                return
+            if isinstance(item, _Marker):
+                item.event.set()
+                continue
+            try:
+                self.learn(item)
+            except Exception as e:  # a bad example must not stop the learner
+                log.exception("learning example %d failed", item.seq)
+                self.errors.append(f"{item.seq}: {e!r}")
+
+    def _instance(self, item: Taught) -> Instance:
+        tokens = tokenize_many([item.text])[0]
+        gold = np.zeros(item.num_segments, dtype=bool)
+        gold[item.segment] = True
+        return Instance(item.text, tokens, item.scene, gold, item.segment, 1, False, (item.seq,))
+
+    def learn(self, item: Taught) -> None:
+        """Grow the lexicon if needed, then take the steps on the example with replay; checkpoint."""
+        inst = self._instance(item)
+        with self.lock:
+            self.texts.append(item.text)
+            words = {t.text.lower() for t in inst.tokens}
+            if not words <= self._words:  # new words: new lexicon entries and predicates
+                self._words |= words
+                self.model = grow(self.model, self.texts, self.settings)
+                self._optimizer = torch.optim.Adagrad(self.model.parameters(), lr=self.settings.lr)
+            model = self.model
+        stats: dict[str, Any] = {}
+        for _ in range(self.settings.steps):
+            k = min(self.settings.replay, len(self.replay))
+            picks = [self.replay[i] for i in self._rng.choice(len(self.replay), size=k, replace=False)] if k else []
+            batch = [inst, *picks]
+            with self.lock:
+                self._optimizer.zero_grad()
+                losses = []
+                for b in batch:
+                    cat, rel = model.scene_scores(self.features(b.scene_id))
+                    cands = model.candidates(b.tokens, model.settings.k_train)
+                    h = hinge_terms(model, b, cands, cat, rel, stats)
+                    if h is not None:
+                        losses.append(h)
+                if not losses:
+                    break
+                l2 = sum((w**2).sum() for w in model.l2_weights())
+                loss = torch.stack(losses).mean() + 0.5 * self.settings.l2 * l2
+                loss.backward()
+                self._optimizer.step()
+        with self.lock:
+            self.replay.append(inst)
+            self.learned = item.seq
+            self.version += 1
+        self.save()
+
+    # ---------------------------------------------------------------- reads
+    def describe(self, scene: str, segment: int) -> Description | None:
+        """A description of the segment with the current model (None when no words resolve to it)."""
+        with self.lock:
+            if not self.texts:
+                return None
+            if self._generator is None or self._generator[0] != self.version:
+                tokens = tokenize_many(self.texts)
+                self._generator = (self.version, fit_generator(self.model, tokens, self.generation))
+            return self._generator[1].describe(self.features(scene), segment)
+
+    def predict(self, scene: str, text: str) -> list[int]:
+        """The segments an utterance refers to under the current model."""
+        with self.lock:
+            d = self.model.predict(tokenize_many([text])[0], self.features(scene))
+            if d is None:
+                return []
+            return np.flatnonzero(d.solution.root(d.structure) > 0.5).tolist()
+
+    def checksum(self) -> float:
+        with self.lock:
+            return float(sum(float(p.detach().abs().sum()) for p in self.model.parameters()))
+
+
+@dataclass
+class _Marker:
+    event: threading.Event
