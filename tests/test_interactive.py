@@ -21,9 +21,10 @@ CONF = str(PROJECT_ROOT / "conf")
 
 
 def interact_cfg(tmp: Path, *extra: str):  # type: ignore[no-untyped-def]
+    """The interact config on six synthetic scenes (unless ``extra`` names other data)."""
+    data = [] if any(e.startswith("data=") for e in extra) else ["data=synthetic", "data.generator.scenes=6"]
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        return compose("interact", overrides=["data=synthetic", "data.generator.scenes=6",
-                                              f"paths.cache_dir={tmp / 'cache'}", f"log_dir={tmp / 'log'}",
+        return compose("interact", overrides=[*data, f"paths.cache_dir={tmp / 'cache'}", f"log_dir={tmp / 'log'}",
                                               "speak=false", *extra])  # fmt: skip
 
 
@@ -209,3 +210,80 @@ def test_descriptions_are_spoken_through_espeak_ng_when_installed(tmp_path: Path
         wav = c.get(d["audio"])
         assert wav.status_code == 200 and wav.content[:4] == b"RIFF"
     interaction.learner.stop()
+
+
+def test_sources_image_folder_and_rgbd_frames(tmp_path: Path, gre3d3_root: Path, synthetic_scene_dir) -> None:  # type: ignore[no-untyped-def]
+    import shutil
+
+    images = tmp_path / "images"
+    images.mkdir()
+    for sid in ("1", "2"):
+        shutil.copy(gre3d3_root / "stimuli_clean" / f"{sid}.png", images / f"scene{sid}.png")
+    interaction = build_interaction(interact_cfg(tmp_path, "source=images", f"source_root={images}",
+                                                 f"log_dir={tmp_path / 'log_images'}"))  # fmt: skip
+    with TestClient(create_app(interaction)) as c:
+        info = c.get("/api/scenes/1").json()
+        assert info["count"] == 2 and len(info["segments"]) == 3 and not info["tracks"]
+        assert c.post("/api/train", json={"scene": 1, "segment": 2, "text": "the blue cube"}).status_code == 200
+    interaction.learner.stop()
+    interaction = build_interaction(interact_cfg(tmp_path, "source=rgbd", f"source_root={synthetic_scene_dir}",
+                                                 f"log_dir={tmp_path / 'log_rgbd'}"))  # fmt: skip
+    with TestClient(create_app(interaction)) as c:
+        info = c.get("/api/scenes/0").json()
+        assert info["count"] == 2 and len(info["segments"]) >= 3
+        assert c.post("/api/train", json={"scene": 0, "segment": 0, "text": "the mug"}).status_code == 200
+        assert interaction.learner.wait(120)
+    corpus = load_interactions(tmp_path / "log_rgbd")
+    assert corpus.scene_of(corpus.examples[0]).depth_image is not None
+    interaction.learner.stop()
+
+
+@pytest.fixture()
+def synthetic_scene_dir(tmp_path: Path) -> Path:
+    """Two generated scenes as a folder of RGB-D frames: color/, depth/, intrinsics.json."""
+    from lsp_torch.synthetic.corpus import GeneratorSettings, generate_corpus
+
+    root = generate_corpus(GeneratorSettings(scenes=2), tmp_path / "gen", workers=1, progress=False)
+    frames = tmp_path / "frames"
+    (frames / "color").mkdir(parents=True)
+    (frames / "depth").mkdir()
+    scenes = json.loads((root / "scenes.json").read_text())["scenes"]
+    for sid in scenes:
+        (frames / "color" / f"f{sid}.png").write_bytes((root / "stimuli_clean" / f"{sid}.png").read_bytes())
+        (frames / "depth" / f"f{sid}.png").write_bytes((root / "depth" / f"{sid}.png").read_bytes())
+    camera = {k: scenes["1"]["camera"][k] for k in ("fx", "fy", "cx", "cy")}
+    (frames / "intrinsics.json").write_text(json.dumps({**camera, "user_depth": scenes["1"]["user_depth"]}))
+    return frames
+
+
+def test_starting_from_a_trained_run(tmp_path: Path, small_corpus: Path) -> None:
+    from lsp_torch.experiment import train
+
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        cfg = compose("train", overrides=["data=gre3d3", f"data.root={small_corpus}", "trainer=fast", "folds=2",
+                                          "fold_subset=[0]", "n_jobs=1", "logger=none",
+                                          f"paths.cache_dir={tmp_path / 'cache'}"])  # fmt: skip
+    train(cfg, tmp_path / "run")
+    interaction = build_interaction(interact_cfg(tmp_path, "data=gre3d3", f"data.root={small_corpus}",
+                                                 f"run_dir={tmp_path / 'run'}", "fold=0"))  # fmt: skip
+    assert len(interaction.learner.texts) > 10 and interaction.learner.model.grounding.categories
+    with TestClient(create_app(interaction)) as c:
+        d = c.post("/api/describe", json={"scene": 0, "segment": 0})
+        assert d.status_code == 200 and d.json()["reply"]
+    interaction.learner.stop()
+
+
+def test_evaluate_py_reads_an_interaction_log(client, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    import subprocess
+    import sys
+
+    c, _ = client
+    for k in range(3):
+        c.post("/api/train", json={"scene": k, "segment": 1, "text": "the box"})
+    out = tmp_path / "perception.json"
+    run = subprocess.run([sys.executable, "evaluate.py", "task=perception", "data=interactions",
+                          f"data.root={tmp_path / 'log'}", f"report_path={out}", f"paths.cache_dir={tmp_path / 'cache'}"],
+                         cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert run.returncode == 0, run.stderr[-2000:]
+    report = json.loads(out.read_text())
+    assert report["corpus"]["examples"] == 3 and report["segmentation"]["pointing_agreement"] == 1.0

@@ -32,9 +32,12 @@ class Grounding(nn.Module):
         self.relations = list(relations)
         self.cat_index = {c: i for i, c in enumerate(self.categories)}
         self.rel_index = {r: i for i, r in enumerate(self.relations)}
-        self.cat_weight = nn.Parameter(torch.randn(len(self.categories), d_cat, generator=generator) * init_scale)
+        # Drawn feature-major, so that features appended to the layout leave the draws of the others unchanged.
+        self.cat_weight = nn.Parameter(torch.randn(d_cat, len(self.categories), generator=generator).T.contiguous()
+                                       * init_scale)  # fmt: skip
         self.cat_bias = nn.Parameter(torch.full((len(self.categories),), init_bias))
-        self.rel_weight = nn.Parameter(torch.randn(len(self.relations), d_rel, generator=generator) * init_scale)
+        self.rel_weight = nn.Parameter(torch.randn(d_rel, len(self.relations), generator=generator).T.contiguous()
+                                       * init_scale)  # fmt: skip
         self.rel_bias = nn.Parameter(torch.full((len(self.relations),), init_bias))
 
     def forward(self, cat: torch.Tensor, rel: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:

@@ -36,7 +36,7 @@ from lsp_torch.synthetic.speakers import RELATION_PHRASES, SPEAKERS, describe
 __all__ = ["GeneratorSettings", "generate_scene", "generate_corpus", "ensure_corpus", "gold_lexicon"]
 
 log = logging.getLogger(__name__)
-GENERATOR_VERSION = 1
+GENERATOR_VERSION = 1  # part of the cache key: raise it whenever the same settings would write other files
 HEADER = ["subjid", "sceneid", "sceneorder", "desc", "cleaned", "pattern", "target", "track"]
 
 
