@@ -281,9 +281,9 @@ def test_evaluate_py_reads_an_interaction_log(client, tmp_path: Path) -> None:  
     for k in range(3):
         c.post("/api/train", json={"scene": k, "segment": 1, "text": "the box"})
     out = tmp_path / "perception.json"
-    run = subprocess.run([sys.executable, "evaluate.py", "task=perception", "data=interactions",
-                          f"data.root={tmp_path / 'log'}", f"report_path={out}", f"paths.cache_dir={tmp_path / 'cache'}"],
-                         cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=600)  # fmt: skip
+    cmd = [sys.executable, "evaluate.py", "task=perception", "data=interactions", f"data.root={tmp_path / 'log'}",
+           f"report_path={out}", f"paths.cache_dir={tmp_path / 'cache'}"]
+    run = subprocess.run(cmd, cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=600)
     assert run.returncode == 0, run.stderr[-2000:]
     report = json.loads(out.read_text())
     assert report["corpus"]["examples"] == 3 and report["segmentation"]["pointing_agreement"] == 1.0
