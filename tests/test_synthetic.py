@@ -258,3 +258,15 @@ def test_unknown_generator_settings_are_refused() -> None:
         GeneratorSettings.from_dict({"speakers": {"nobody": 1.0}})
     with pytest.raises(ValueError, match="unknown synthetic generator settings"):
         GeneratorSettings.from_dict({"scenez": 3})
+
+
+def test_jobs_asking_for_the_same_corpus_at_once_generate_it_once(tmp_path: Path) -> None:
+    from concurrent.futures import ProcessPoolExecutor
+
+    from lsp_torch.synthetic.corpus import ensure_corpus
+
+    g = GeneratorSettings(scenes=3)
+    with ProcessPoolExecutor(2) as pool:
+        roots = list(pool.map(ensure_corpus, [g, g], [tmp_path, tmp_path], [1, 1]))
+    assert roots[0] == roots[1] and len(load_corpus(roots[0])) == 9
+    assert not any(p.name.endswith(".partial") for p in (tmp_path / "synthetic").iterdir())

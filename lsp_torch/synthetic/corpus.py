@@ -12,6 +12,7 @@ resumes from the scenes already written.
 from __future__ import annotations
 
 import csv
+import fcntl
 import hashlib
 import io
 import json
@@ -19,7 +20,7 @@ import logging
 import os
 import shutil
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -257,9 +258,11 @@ def ensure_corpus(g: GeneratorSettings, cache_dir: str | Path, workers: int = 2)
     root = Path(cache_dir) / "synthetic" / g.key()
     if (root / "scenes.json").is_file():
         return root
-    log.info("generating synthetic corpus (%d scenes, seed %d) in %s", g.scenes, g.seed, root)
-    return generate_corpus(g, root, workers)
+    root.parent.mkdir(parents=True, exist_ok=True)
+    with open(root.parent / f"{root.name}.lock", "w") as lock:  # jobs of a sweep may ask for it at once
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if (root / "scenes.json").is_file():
+            return root
+        log.info("generating synthetic corpus (%d scenes, seed %d) in %s", g.scenes, g.seed, root)
+        return generate_corpus(g, root, workers)
 
-
-def with_scenes(g: GeneratorSettings, scenes: int) -> GeneratorSettings:
-    return replace(g, scenes=scenes)
