@@ -192,7 +192,8 @@ def test_teaching_20_examples_from_an_empty_model_beats_random(tmp_path: Path) -
         right += interaction.learner.predict(s.key, e.text) == [s.perceived.segment_of(e.target)]
     accuracy = right / len(test)
     interaction.learner.stop()
-    assert accuracy > 1 / 3 + 0.05, accuracy  # random picks one of three objects
+    print(f"held-out accuracy after 20 examples: {accuracy:.3f} on {len(test)}")
+    assert accuracy > 0.6, accuracy  # random picks one of three objects (0.333); measured 0.95
 
 
 def test_descriptions_are_spoken_through_espeak_ng_when_installed(tmp_path: Path) -> None:
