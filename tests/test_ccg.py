@@ -2,7 +2,7 @@ import itertools
 
 import pytest
 
-from lsp_torch.semantics.ccg import RULES, N, Slash, parse_category, semantic_type
+from lsp_torch.semantics.ccg import NP, PHRASES, RULES, N, Slash, parse_category, semantic_type
 from lsp_torch.semantics.chart import ChartParser
 from lsp_torch.semantics.lexicon import Lexicon, induce_lexicon
 from lsp_torch.semantics.logic import normalize, simplify
@@ -35,8 +35,8 @@ def _fig2_lexicon() -> Lexicon:
     lex = Lexicon(mode="lsp")
     lex.add("orange", "orange", "N/N", "λf.λx.orange(x) ∧ f(x)", "ADJ")
     lex.add("mug", "mug", "N", "λx.mug(x)", "NOUN")
-    lex.add("on", "on", "(N\\N)/N", "λf.λg.λx.∃y.g(x) ∧ on-rel(x,y) ∧ f(y)", "ADP")
-    lex.add("the", "the", "N/N", "λf.f", "det")
+    lex.add("on", "on", "(N\\N)/NP", "λf.λg.λx.∃y.g(x) ∧ on-rel(x,y) ∧ f(y)", "ADP")
+    lex.add("the", "the", "NP/N", "λf.f", "det")
     lex.add("table", "table", "N", "λx.table(x)", "NOUN")
     return lex
 
@@ -67,22 +67,23 @@ def test_skipping_is_a_scored_feature():
 
 
 def _brute_force(lex: Lexicon, toks: list[Token]) -> set:
-    """Every meaning of category N over all bracketings and entry choices (no skipping)."""
+    """Every meaning of category N or NP over all bracketings and entry choices (no skipping)."""
     rules = [RULES["forward_application"], RULES["backward_application"]]
 
     def spans(i: int, j: int) -> set:
         if j == i + 1:
-            return {(e.category, e.term) for e in lex.lookup(toks[i])}
-        out = set()
-        for m in range(i + 1, j):
-            for (lc, ls), (rc, rs) in itertools.product(spans(i, m), spans(m, j)):
-                for r in rules:
-                    got = r(lc, ls, rc, rs)
-                    if got is not None:
-                        out.add(got)
-        return out
+            out = {(e.category, e.term) for e in lex.lookup(toks[i])}
+        else:
+            out = set()
+            for m in range(i + 1, j):
+                for (lc, ls), (rc, rs) in itertools.product(spans(i, m), spans(m, j)):
+                    for r in rules:
+                        got = r(lc, ls, rc, rs)
+                        if got is not None:
+                            out.add(got)
+        return out | {(NP, t) for c, t in out if c == N}  # the unary rule N => NP
 
-    return {normalize(t) for c, t in spans(0, len(toks)) if c == N}
+    return {normalize(t) for c, t in spans(0, len(toks)) if c in PHRASES}
 
 
 @pytest.mark.parametrize("text", ["small red ball", "ball on the cube", "red cube on the ball"])
@@ -95,3 +96,15 @@ def test_chart_matches_brute_force_enumeration(text):
     full = {normalize(p.term) for p in parses if not p.skipped}
     assert full == expected
     assert expected
+
+
+def test_the_keeps_its_presupposition_on_the_landmark():
+    """No parse of LSP+det drops "the" or lets the landmark's words describe the referent."""
+    text = "yellow cube on top of the red cube"
+    lex = induce_lexicon([text], "lsp_det")
+    parses = ChartParser(lex, beam=50).parse(tokenize(text), {"skip": -1.0}, k=500)
+    terms = {str(p.term) for p in parses}
+    assert "λx.∃y.yellow(x) ∧ cube(x) ∧ top-rel(x,y) ∧ the{y|red(y) ∧ cube(y)}" in terms
+    for p in parses:
+        assert "the{" in str(p.term), p.tree
+        assert "red(x)" not in str(p.term), p.tree

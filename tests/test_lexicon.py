@@ -19,9 +19,9 @@ def test_induction_creates_predicates_by_pos():
     assert "the" not in lex.categories and "be" not in lex.categories
     ball = _terms(lex, "ball")
     assert ball["N"] == {"λx.ball(x)"}
-    assert ball["(N\\N)/N"] == {"λf.λg.λx.∃y.g(x) ∧ ball-rel(x,y) ∧ f(y)"}
+    assert ball["(N\\N)/NP"] == {"λf.λg.λx.∃y.g(x) ∧ ball-rel(x,y) ∧ f(y)"}
     assert _terms(lex, "green")["N/N"] == {"λf.λx.green(x) ∧ f(x)"}
-    assert "λf.λg.λx.∃y.g(x) ∧ on-rel(x,y) ∧ f(y)" in _terms(lex, "on")["(N\\N)/N"]
+    assert "λf.λg.λx.∃y.g(x) ∧ on-rel(x,y) ∧ f(y)" in _terms(lex, "on")["(N\\N)/NP"]
 
 
 def test_forms_of_be_are_identities():
@@ -33,9 +33,10 @@ def test_forms_of_be_are_identities():
 def test_determiners_lsp_vs_lsp_det():
     lsp = induce_lexicon(SENTENCES, "lsp")
     det = induce_lexicon(SENTENCES, "lsp_det")
-    assert _terms(lsp, "the")["N/N"] == {"λf.f"} and _terms(lsp, "a")["N/N"] == {"λf.f"}
-    assert _terms(det, "the")["N/N"] == {"λf.λx.the{x|f(x)}"}
-    assert _terms(det, "a")["N/N"] == {"λf.λx.a{x|f(x)}"}
+    assert _terms(lsp, "the")["NP/N"] == {"λf.f"} and _terms(lsp, "a")["NP/N"] == {"λf.f"}
+    assert _terms(det, "the")["NP/N"] == {"λf.λx.the{x|f(x)}"}
+    assert _terms(det, "a")["NP/N"] == {"λf.λx.a{x|f(x)}"}
+    assert "N/N" not in _terms(det, "the") and "(N\\N)/(N\\N)" not in _terms(det, "the")
     assert not det.skippable(tokenize("the")[0]) and lsp.skippable(tokenize("the")[0])
     # Only the determiner entries differ.
     assert lsp.categories == det.categories and lsp.relations == det.relations
@@ -51,7 +52,7 @@ def test_rare_tags_are_dropped():
     texts = ["green ball"] * 9 + ["Green Book"]  # the tagger may call "green" a proper noun once
     lex = induce_lexicon(texts, min_tag_share=0.2)
     cats = {str(e.category) for e in lex.lookup(tokenize("green")[0])}
-    assert "(N\\N)/N" not in cats or "green-rel" in lex.relations
+    assert "(N\\N)/NP" not in cats or "green-rel" in lex.relations
 
 
 def test_json_round_trip():

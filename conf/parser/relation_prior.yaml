@@ -4,7 +4,7 @@ defaults:
   - _self_
 init_weights:
   skip: -1.0
-  "type:ADP:(N\\N)/N": 1.0
-  "type:NOUN:(N\\N)/N": 1.0
-  "type:VERB:(N\\N)/N": 1.0
-  "type:ADV:(N\\N)/N": 1.0
+  "type:ADP:(N\\N)/NP": 1.0
+  "type:NOUN:(N\\N)/NP": 1.0
+  "type:VERB:(N\\N)/NP": 1.0
+  "type:ADV:(N\\N)/NP": 1.0

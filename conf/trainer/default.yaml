@@ -1,6 +1,6 @@
 epochs: 4
 batch_size: 16
-lr: 0.3
+lr: 0.1          # Adagrad; 0.3 made held-out accuracy swing by up to 0.2 between epochs on GRE3D3
 l2: 0.3
 optimizer: adagrad   # sgd | adagrad | adam
 reparse_every: 1     # re-run the chart with the current parse weights every n epochs

@@ -17,7 +17,7 @@ import torch
 
 from lsp_torch.data.corpus import Corpus, Example
 from lsp_torch.evaluation.gold import GoldLexicon, gold_kb
-from lsp_torch.semantics.ccg import Category, N
+from lsp_torch.semantics.ccg import PHRASES, Category
 from lsp_torch.semantics.chart import ChartParser
 from lsp_torch.semantics.graph import BoolKB, CompileError, compile_graph, evaluate, evaluate_choices
 from lsp_torch.semantics.lexicon import NOUN_CATEGORIES, Lexicon, induce_lexicon
@@ -31,7 +31,7 @@ def nonempty_on(kb: BoolKB) -> Callable[[Category, Term], bool]:
     """A chart filter that drops noun phrases denoting nothing in ``kb`` (pruning by meaning)."""
 
     def keep(cat: Category, term: Term) -> bool:
-        if cat != N:
+        if cat not in PHRASES:
             return True
         try:
             graph = compile_graph(term)

@@ -40,7 +40,7 @@ class TrainerSettings:
 
     epochs: int = 8
     batch_size: int = 16
-    lr: float = 0.3
+    lr: float = 0.1
     l2: float = 1e-3
     optimizer: str = "adagrad"  # "sgd" | "adagrad" | "adam"
     reparse_every: int = 1  # re-run the chart with the current parse weights every n epochs

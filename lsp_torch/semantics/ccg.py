@@ -2,6 +2,9 @@
 
 Categories compare by value. A combinator is a direction test plus a semantic operation: forward and backward
 application, and forward and backward (harmonic) composition, for the lexicons that need them.
+Two atomic categories share the type ``<e,t>``: ``N`` (a noun and its modifiers) and ``NP`` (a noun phrase: a
+determiner's result, or a bare noun raised by the unary rule ``N => NP``). Modifiers take ``N`` only, so the
+words around a determiner phrase cannot describe its referent; relations take ``NP``.
 """
 
 from __future__ import annotations
@@ -12,7 +15,7 @@ from functools import cached_property
 
 from lsp_torch.semantics.logic import ET, Fn, Lam, Term, Type, Var, free_vars, fresh_name, simplify
 
-__all__ = ["Category", "Atomic", "Slash", "parse_category", "Rule", "RULES", "N", "semantic_type"]
+__all__ = ["Category", "Atomic", "Slash", "parse_category", "Rule", "RULES", "N", "NP", "PHRASES", "semantic_type"]
 
 
 class Category:
@@ -57,7 +60,9 @@ class Slash(Category):
 
 
 N = Atomic("N")
-_ATOMIC_TYPES: dict[str, Type] = {"N": ET, "S": ET}
+NP = Atomic("NP")
+PHRASES = (N, NP)  # the categories of a whole description
+_ATOMIC_TYPES: dict[str, Type] = {"N": ET, "NP": ET, "S": ET}
 
 
 def semantic_type(cat: Category) -> Type:

@@ -5,7 +5,8 @@ meaning as the chart fills and each cell keeps the ``beam`` best items of each c
 skipped (except those the lexicon marks unskippable), at a cost given by the ``skip`` features; skipping is how
 multiword expressions ("on top of") and words without entries find a parse. Parse features (``f_prs``'s φ_prs):
 the lexicon entries used, their kinds (``type:NOUN:N/N``: shared across words, so evidence about one noun
-informs all), the combinators applied, and the words skipped (in all, and by POS tag).
+informs all), the combinators applied, and the words skipped (in all, and by POS tag). Every ``N`` item is also
+raised to a bare noun phrase ``NP`` (the unary rule ``bare``: "on red cube" as well as "on the red cube").
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
-from lsp_torch.semantics.ccg import RULES, Category, N, Rule
+from lsp_torch.semantics.ccg import NP, PHRASES, RULES, Category, N, Rule
 from lsp_torch.semantics.lexicon import LexEntry, Lexicon
 from lsp_torch.semantics.logic import Term, normalize
 from lsp_torch.semantics.tokens import Token
@@ -22,6 +23,7 @@ from lsp_torch.semantics.tokens import Token
 __all__ = ["Parse", "ChartParser", "SKIP", "DEFAULT_RULES", "entry_type"]
 
 SKIP = "skip"
+BARE = "bare"  # the unary rule N => NP
 DEFAULT_RULES = ("forward_application", "backward_application")
 
 
@@ -80,12 +82,15 @@ def _walk(item: _Item, feats: Counter, skipped: list[int], entries: list[LexEntr
         inner = _walk(item.children[0], feats, skipped, entries)
         return inner
     feats[f"rule:{item.kind}"] += 1
+    if item.kind == BARE:
+        return f"({_walk(item.children[0], feats, skipped, entries)} => NP)"
     parts = [_walk(c, feats, skipped, entries) for c in item.children]
     return f"({' '.join(parts)})"
 
 
 class ChartParser:
-    """CKY parsing with word skipping; ``parse`` returns up to ``k`` parses of category ``N``, best first."""
+    """CKY parsing with word skipping; ``parse`` returns up to ``k`` parses of category ``N`` or ``NP``, best
+    first."""
 
     def __init__(self, lexicon: Lexicon, rules: Sequence[str] = DEFAULT_RULES, beam: int = 12) -> None:
         unknown = [r for r in rules if r not in RULES]
@@ -95,6 +100,7 @@ class ChartParser:
         self.rules: list[Rule] = [RULES[r] for r in rules]
         self.beam = beam
         self._keep: Callable[[Category, Term], bool] | None = None
+        self._bare_bonus = 0.0
         # Meanings of combinations already built (terms are immutable), shared by every parse of this parser:
         # re-parsing a training set under new weights rebuilds nothing.
         self._memo: dict[tuple, Term] = {}
@@ -122,6 +128,7 @@ class ChartParser:
         chart: dict[tuple[int, int], list[_Item]] = {}
         groups: dict[tuple[int, int], dict[Category, list[_Item]]] = {}
         rule_bonus = {r.name: w.get(f"rule:{r.name}", 0.0) for r in self.rules}
+        self._bare_bonus = w.get(f"rule:{BARE}", 0.0)
         if len(self._memo) > 500_000:
             self._memo.clear()
         for i, tok in enumerate(tokens):
@@ -163,7 +170,7 @@ class ChartParser:
                 cands.sort(key=lambda c: (-c[0], c[1]))
                 chart[(i, j)] = self._fill(cands, tokens, (i, j))
                 groups[(i, j)] = _by_category(chart[(i, j)])
-        roots = [it for it in chart[(0, n)] if it.category == N]
+        roots = [it for it in chart[(0, n)] if it.category in PHRASES]
         best: dict[Term, _Item] = {}
         for it in sorted(roots, key=lambda x: -x.score):
             key = normalize(it.term)
@@ -209,6 +216,10 @@ class ChartParser:
                 continue
             per_category[cat] = per_category.get(cat, 0) + 1
             out.append(item)
+            if cat == N and (NP, term.key) not in seen and per_category.get(NP, 0) < self.beam:
+                seen.add((NP, term.key))
+                per_category[NP] = per_category.get(NP, 0) + 1
+                out.append(_Item(NP, term, score + self._bare_bonus, BARE, children=(item,), span=item.span))
         return out
 
     def _prune(self, items: list[_Item]) -> list[_Item]:

@@ -7,8 +7,13 @@ From POS tags and lemmas alone, with nothing written per corpus:
   get both;
 - entries whose syntactic types follow the POS tag (below);
 - forms of "to be" get identity entries ("there is a mug on the table", "this is X", "the ball is on the cube");
-- determiners get ``N/N : λf.f`` (LSP); for LSP+det, "the" and "a"/"an" get the presupposition entries of
+- determiners get ``NP/N : λf.f`` (LSP); for LSP+det, "the" and "a"/"an" get the presupposition entries of
   section V instead, and such determiners cannot be skipped (skipping would throw the presupposition away).
+
+The paper writes determiners as ``N/N``. Here they make an ``NP``, as in standard CCG, and relations take an
+``NP``: with ``N/N`` an adjective or noun could modify a determiner phrase, and "ball on top of the cube" had the
+reading ``λx.ball(x) ∧ top(x) ∧ the{x|cube(x)}``, which constrains less than the relational one, wins under
+learned parse weights and teaches "cube" to fire on balls. The meanings are the paper's.
 
 =========  =====================================================================================
 POS        entries
@@ -16,19 +21,21 @@ POS        entries
 NOUN       ``N : λx.w(x)``, ``N/N : λf.λx.w(x) ∧ f(x)``, ``N\\N : λf.λx.f(x) ∧ w(x)``, relation
 ADJ        ``N/N : λf.λx.w(x) ∧ f(x)``, ``N : λx.w(x)``
 ADV        ``N/N``, ``N\\N`` (as for nouns), relation
-ADP, VERB  relation ``(N\\N)/N : λf.λg.λx.∃y.g(x) ∧ w-rel(x,y) ∧ f(y)``
+ADP, VERB  relation ``(N\\N)/NP : λf.λg.λx.∃y.g(x) ∧ w-rel(x,y) ∧ f(y)``
 ADP        also the identities of complex prepositions (below)
 VERB       also ``(N\\N)/(N\\N) : λm.m`` ("sitting on the cube", "located in front of")
-be         ``N/N : λf.f``, ``(N\\N)/(N\\N) : λr.r``
-DET        ``N/N : λf.f``; LSP+det: the ``λf.λx.the{x|f(x)}``, a ``λf.λx.a{x|f(x)}``;
-           also the identities of complex prepositions
+be         ``N/N : λf.f``, ``NP/NP : λf.f``, ``(N\\N)/(N\\N) : λr.r``
+DET        ``NP/N : λf.f``; LSP+det: the ``λf.λx.the{x|f(x)}``, a ``λf.λx.a{x|f(x)}``;
+           also the identity that wraps a relation word
 =========  =====================================================================================
 
 Complex prepositions ("in front of", "on top of", "to the right of", "on the left") put a relation noun between
 function words. Prepositions and determiners therefore also get identity entries that let them wrap a relation
-or a modifier without adding meaning: ``((N\\N)/N)/((N\\N)/N) : λr.r`` ("in" before "front", "the" before
-"right"), ``(N\\N)/(N\\N) : λm.m`` ("on the" before "right") and, for prepositions, ``N/N : λf.f`` ("of" before
-the landmark). Which reading is right is the parse model's to learn; the word-skipping alternative stays.
+without adding meaning: ``((N\\N)/NP)/((N\\N)/NP) : λr.r`` ("in" before "front", "the" before "right"); a
+preposition also wraps a modifier, ``(N\\N)/(N\\N) : λm.m`` ("on" before "top of the cube") and a noun phrase,
+``NP/NP : λf.f`` ("of" before the landmark). A determiner does not wrap a modifier: it would let the landmark's
+words describe the referent and drop the presupposition. Which reading is right is the parse model's to learn;
+the word-skipping alternative stays.
 """
 
 from __future__ import annotations
@@ -52,10 +59,9 @@ RELATION_TAGS = ("ADP", "VERB")
 PRESUPPOSING = {"the": "the", "a": "a", "an": "a"}
 NOUN_CATEGORIES = ("N", "N/N", "N\\N")
 _REL = "<e,t>,<<e,t>,<e,t>>"
-FUNCTION_WORD_IDENTITIES = (
-    ("((N\\N)/N)/((N\\N)/N)", f"λr:<{_REL}>.r"),
-    ("(N\\N)/(N\\N)", "λm:<<e,t>,<e,t>>.m"),
-)
+RELATION_IDENTITY = ("((N\\N)/NP)/((N\\N)/NP)", f"λr:<{_REL}>.r")
+MODIFIER_IDENTITY = ("(N\\N)/(N\\N)", "λm:<<e,t>,<e,t>>.m")
+PHRASE_IDENTITY = ("NP/NP", "λf.f")
 
 
 @dataclass(frozen=True)
@@ -82,7 +88,7 @@ def _cat_entries(w: str, modifiers: Sequence[str]) -> list[tuple[str, str]]:
 
 
 def _rel_entry(w: str) -> tuple[str, str]:
-    return ("(N\\N)/N", f"λf.λg.λx.∃y.g(x) ∧ {w}{RELATION_SUFFIX}(x,y) ∧ f(y)")
+    return ("(N\\N)/NP", f"λf.λg.λx.∃y.g(x) ∧ {w}{RELATION_SUFFIX}(x,y) ∧ f(y)")
 
 
 @dataclass
@@ -121,23 +127,22 @@ class Lexicon:
         word, lemma, pos = tok.text.lower(), tok.lemma, tok.pos
         if lemma == "be":
             self.add(word, lemma, "N/N", "λf.f", "be")
-            self.add(word, lemma, "(N\\N)/(N\\N)", "λr:<<e,t>,<e,t>>.r", "be")
+            self.add(word, lemma, *PHRASE_IDENTITY, "be")
+            self.add(word, lemma, *MODIFIER_IDENTITY, "be")
             return
         if pos == "DET":
             kind = PRESUPPOSING.get(word)
             if self.mode == "lsp_det" and kind is not None:
-                self.add(word, lemma, "N/N", f"λf.λx.{kind}{{x|f(x)}}", "det")
+                self.add(word, lemma, "NP/N", f"λf.λx.{kind}{{x|f(x)}}", "det")
                 self.unskippable.add(word)
             else:
-                self.add(word, lemma, "N/N", "λf.f", "det")
-            for cat, term in FUNCTION_WORD_IDENTITIES:
-                self.add(word, lemma, cat, term, "det")
+                self.add(word, lemma, "NP/N", "λf.f", "det")
+            self.add(word, lemma, *RELATION_IDENTITY, "det")
             return
         if pos == "VERB":  # "sitting on", "located in front of": a copula-like verb before a modifier
-            self.add(word, lemma, *FUNCTION_WORD_IDENTITIES[1], pos)
+            self.add(word, lemma, *MODIFIER_IDENTITY, pos)
         if pos == "ADP":
-            self.add(word, lemma, "N/N", "λf.f", pos)
-            for cat, term in FUNCTION_WORD_IDENTITIES:
+            for cat, term in (PHRASE_IDENTITY, RELATION_IDENTITY, MODIFIER_IDENTITY):
                 self.add(word, lemma, cat, term, pos)
         if not _is_predicate_name(lemma):
             return
