@@ -7,6 +7,6 @@ k_train: 6         # parses per utterance in training
 k_test: 6
 init_scale: 0.01
 block_power:       # category feature blocks scaled by width ** -power after standardisation
-  hog: 0.5
+  hog: 0.25
   color: 0.0
   geometry: 0.0
