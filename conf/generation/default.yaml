@@ -11,5 +11,6 @@ lm_interpolation: 0.8   # weight of the bigram relative frequency against the ad
 min_count: 2            # words and relation phrases seen fewer times in training are not generated
 min_relation_count: 5   # relation phrases seen fewer times are not generated
 prefilter: true         # try a phrase on a segment only where its words' classifiers fire (false: LSP on every phrase)
-lsp_weight: 1.0         # ranking: log p(z) + lsp_weight * the classifiers' scores of the words on their objects (0: LM only, as the paper)
+lsp_weight: 30.0        # ranking: log p(z) + lsp_weight * (Σ log σ(word scores on their objects) + relation_weight * relation contrast); 0: LM only, as the paper
+relation_weight: 3.0    # the relation's score on (target, landmark) minus its mean over the scene's other pairs
 solver: highs           # inference during the search (lp, highs, milp): HiGHS needs no compilation per new problem shape

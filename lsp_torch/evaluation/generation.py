@@ -40,7 +40,7 @@ def generation_settings(cfg: DictConfig) -> GenerationSettings:
         landmark_articles=tuple(g.landmark_articles), max_checks=int(g.max_checks),
         max_phrase_checks=int(g.max_phrase_checks), lm_interpolation=float(g.lm_interpolation),
         min_count=int(g.min_count), min_relation_count=int(g.min_relation_count), prefilter=bool(g.prefilter),
-        lsp_weight=float(g.lsp_weight), solver=str(g.solver),
+        lsp_weight=float(g.lsp_weight), relation_weight=float(g.relation_weight), solver=str(g.solver),
     )  # fmt: skip
 
 

@@ -10,9 +10,11 @@ the target.
    segment's phrase, with optional articles; all combinations are ranked by the LM, and LSP is run on them in
    that order: the first that LSP resolves to the target and whose whole denotation is the target alone wins
    (else the first that LSP resolves to the target, else the first whose whole denotation holds it). The
-   ranking adds to log p(z) the classifiers' scores of the words on the objects they describe, weighted by
-   ``lsp_weight`` (0 gives the paper's LM-only objective): with loosely learned classifiers, many phrases pass
-   LSP's check and the LM alone picks the most frequent words. ``depth`` > 1 describes landmarks recursively.
+   ranking adds to log p(z) the evidence of the classifiers, weighted by ``lsp_weight`` (0 gives the paper's
+   LM-only objective): ``Σ log σ(score)`` of the words on the objects they describe, and ``relation_weight``
+   times how much more the relation scores on (target, landmark) than on the scene's other pairs (relation
+   classifiers fire on most pairs; their ranking of pairs is what they learned). With the LM alone, many phrases
+   pass LSP's check and the most frequent words win. ``depth`` > 1 describes landmarks recursively.
 
 Mode ``relational`` (Table III) returns only noun-relation-noun descriptions; ``best`` lets a plain noun phrase
 win when it is more probable.
@@ -56,7 +58,8 @@ class GenerationSettings:
     min_relation_count: int = 5  # rarer relation phrases are not generated
     prefilter: bool = True  # try a phrase on a segment only where its words' classifiers fire
     solver: str = "highs"  # LSP's inference during the search: a vertex solver needs no compilation per new shape
-    lsp_weight: float = 1.0  # weight of the words' classifier scores on their objects next to log p(z); 0: the paper
+    lsp_weight: float = 30.0  # weight of the classifiers' evidence next to log p(z); 0: the paper's LM only
+    relation_weight: float = 3.0  # the relation's contrast against the scene's other pairs, relative to the words
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -154,9 +157,12 @@ class Generator:
         return out
 
     def _word_evidence(self, scene: _Scene, preds: tuple[str, ...]) -> np.ndarray:
-        """``[E]``: the summed classifier scores of a phrase's predicates on each segment."""
+        """``[E]``: how likely all of a phrase's predicates hold of each segment, ``Σ log σ(score)``: a word the
+        classifier barely accepts costs more than one it is sure of, and every word costs something."""
         idx = [self.model.grounding.cat_index[p] for p in preds if p in self.model.grounding.cat_index]
-        return scene.scores[0][idx].sum(axis=0) if idx else np.zeros(scene.num_segments)
+        if not idx:
+            return np.zeros(scene.num_segments)
+        return -np.logaddexp(0.0, -scene.scores[0][idx]).sum(axis=0)
 
     def _relation_evidence(self, scene: _Scene, words: tuple[str, ...], a: int, b: int) -> float:
         """How much more (a, b) scores for a relation phrase's predicates than the scene's other pairs."""
@@ -234,7 +240,7 @@ class Generator:
                     for lm_e in range(scene.num_segments):
                         if lm_e == target:
                             continue
-                        ev_rel = self._relation_evidence(scene, rel, target, lm_e)
+                        ev_rel = s.relation_weight * self._relation_evidence(scene, rel, target, lm_e)
                         for lm_words, _ in self._landmark_options(scene, lm_e, contains, unique, depth):
                             ev_lm = self._word_evidence(scene, self._predicates(lm_words))[lm_e]
                             for lart in s.landmark_articles:
