@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import logging
 import random
+from collections.abc import Collection
 from pathlib import Path
 from typing import Any
 
@@ -73,8 +74,25 @@ def fold_model_path(run_dir: Path, fold: int) -> Path:
     return run_dir / f"fold{fold}" / MODEL_FILE
 
 
-def load_fold_model(run_dir: Path, fold: int, solver: str = "lp") -> tuple[LSPModel, dict]:
-    blob = torch.load(fold_model_path(run_dir, fold), weights_only=False)
+class RunMismatchError(ValueError):
+    """A saved fold model held out other scenes than the fold it is evaluated on (another seed, split or k)."""
+
+
+def load_fold_model(
+    run_dir: Path, fold: int, solver: str = "lp", held_out: Collection[str] | None = None
+) -> tuple[LSPModel, dict]:
+    """A fold's saved model and its record. With ``held_out`` (the scenes the caller will test on), a model that
+    trained on any of them is refused: folds depend on the seed, so a run evaluated with another seed would
+    otherwise be scored on its own training scenes."""
+    path = fold_model_path(run_dir, fold)
+    blob = torch.load(path, weights_only=False)
+    if held_out is not None and (seen := sorted(set(held_out) - set(blob["test_scenes"]))):
+        saved = blob.get("config", {})
+        raise RunMismatchError(
+            f"{path}: fold {fold} of this configuration tests on scenes {seen} that this model trained on; "
+            f"evaluate the run with the settings it was trained with (seed={saved.get('seed')}, "
+            f"split={saved.get('split')}, folds={saved.get('folds')})"
+        )
     return LSPModel.from_state_dict(blob["model"], solver), blob
 
 
@@ -127,7 +145,7 @@ def train_fold(
     features = {sid: p.features for sid, p in perceived.items()}
     final = fold_dir / MODEL_FILE
     if final.is_file() and not cfg.trainer.get("retrain", False):
-        model, blob = load_fold_model(run_dir, fold.index, cfg.solver.name)
+        model, blob = load_fold_model(run_dir, fold.index, cfg.solver.name, {i.scene_id for i in test_set})
         history = blob["history"]
         log.info("fold %d: loaded the finished model from %s", fold.index, final)
     else:

@@ -11,9 +11,10 @@ from hydra import compose, initialize_config_dir
 
 from lsp_torch.config import PROJECT_ROOT
 from lsp_torch.evaluation.generation import generation_task
-from lsp_torch.experiment import load_fold_model, prepare, train
+from lsp_torch.experiment import RunMismatchError, load_fold_model, prepare, train
 from lsp_torch.generation.search import GenerationSettings, fit_generator
 from lsp_torch.learning.data import make_instances
+from lsp_torch.semantics.lexicon import RELATION_SUFFIX
 
 CONF = str(PROJECT_ROOT / "conf")
 
@@ -49,6 +50,10 @@ def test_every_description_is_resolved_by_lsp_to_a_denotation_holding_its_object
         tokens = [i.tokens for i in make_instances(corpus, fold.train, perceived, merge=False)]
         for mode in ("relational", "best"):
             gen = fit_generator(model, tokens, GenerationSettings(mode=mode))
+            for rel, _ in gen.vocab.relation_phrases:  # the parser's reading: predicates of the phrase's words
+                words = {gen.vocab.token(w).lemma for w in rel}
+                assert gen.relation_predicates[rel], rel
+                assert {r.removesuffix(RELATION_SUFFIX) for r in gen.relation_predicates[rel]} <= words, rel
             for sid in blob["test_scenes"]:
                 feats = perceived[sid].features
                 for seg in range(feats.num_segments):
@@ -99,3 +104,13 @@ def test_generate_cli(trained, small_corpus) -> None:  # type: ignore[no-untyped
     assert bad.returncode == 2 and "no scene '999'" in bad.stderr
     bad_target = cli("scene=1", "target=o9")
     assert bad_target.returncode == 2 and "o9" in bad_target.stderr
+
+
+def test_a_run_is_not_evaluated_on_its_own_training_scenes(trained) -> None:  # type: ignore[no-untyped-def]
+    """Folds depend on the seed: loading fold 0's model to test on fold 1's scenes (which it trained on) fails."""
+    run, common = trained
+    _, blob0 = load_fold_model(run / "lsp_det", 0, held_out=None)
+    _, blob1 = load_fold_model(run / "lsp_det", 1, held_out=None)
+    load_fold_model(run / "lsp_det", 0, held_out=set(blob0["test_scenes"]))
+    with pytest.raises(RunMismatchError, match="trained on"):
+        load_fold_model(run / "lsp_det", 0, held_out=set(blob1["test_scenes"]))

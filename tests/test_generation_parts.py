@@ -11,6 +11,9 @@ from lsp_torch.evaluation.gold import GoldLexicon
 from lsp_torch.evaluation.judge import aggregate, dice, judge, split_description
 from lsp_torch.generation.incremental import describe_annotated, incremental_algorithm, relational_incremental
 from lsp_torch.generation.language_model import END, START, UNK, BigramLM
+from lsp_torch.generation.vocabulary import build_vocabulary
+from lsp_torch.semantics.lexicon import induce_lexicon
+from lsp_torch.semantics.tokens import tokenize_many
 
 
 @pytest.fixture(scope="module")
@@ -106,3 +109,15 @@ def test_incremental_on_the_annotation_is_judged_right(gre3d3, gold: GoldLexicon
         d = describe_annotated(scene, scene.target)
         j = judge(d.text, scene, scene.target, gold)
         assert j.relational and j.relation_correct and j.nouns_correct == j.nouns, (sid, d.text)
+
+
+def test_vocabulary_takes_nouns_from_referents_and_colours_the_tagger_calls_propn() -> None:
+    texts = ["small red ball", "red ball", "the red ball on the left hand side", "the ball on the left hand side",
+             "small red ball on top of the blue cube", "the blue cube", "blue cube in front of the red cube",
+             "ball ontop of the cube", "the cube on the left hand side"]  # fmt: skip
+    toks = tokenize_many(texts)
+    assert [t.pos for t in toks[1]] == ["PROPN", "PROPN"]  # the tagger's reading of a bare fragment
+    vocab = build_vocabulary(toks, induce_lexicon(texts, "lsp_det"), min_count=2, min_relation_count=1)
+    assert set(vocab.nouns) == {"ball", "cube"}  # not "hand", "side" (no object) nor "ontop" (a part: "of")
+    assert {"small", "red", "blue"} <= set(vocab.adjectives)
+    assert (("in", "front", "of"), 1) in vocab.relation_phrases

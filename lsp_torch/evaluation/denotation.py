@@ -84,7 +84,7 @@ def denotation_task(cfg: DictConfig) -> dict:
         test_np, train_np = _first_np(test), _first_np(train_set)
         sizes.append(sum(i.weight for i in test))
         for v in variants:
-            model, _ = load_fold_model(Path(run_dir) / v, fold.index, cfg.solver.name)
+            model, _ = load_fold_model(Path(run_dir) / v, fold.index, cfg.solver.name, {i.scene_id for i in test})
             full = evaluate_instances(model, test, features)
             t1[v].append(full["accuracy"])
             rel[v].append((full["accuracy_relational"], full["relational_examples"]))

@@ -83,8 +83,9 @@ def generation_task(cfg: DictConfig) -> dict[str, Any]:
             hj = judge(ex.text, corpus.scenes[ex.scene_id], ex.target, gold)
             rows["human"].append((hj, 1.0, _mean_dice(hj.attributes, patterns[ex.scene_id])))
         train_tokens = [inst.tokens for inst in make_instances(corpus, fold.train, perceived, merge=False)]
+        held_out = {inst.scene_id for inst in make_instances(corpus, fold.test, perceived)}
         for v in variants:
-            model, _ = load_fold_model(Path(run_dir) / v, fold.index, cfg.solver.name)
+            model, _ = load_fold_model(Path(run_dir) / v, fold.index, cfg.solver.name, held_out)
             gen = fit_generator(model, train_tokens, settings)
             for sid, n in sorted(by_scene.items()):
                 scene = corpus.scenes[sid]

@@ -136,6 +136,8 @@ class Generator:
             model.solver = make_solver(settings.solver)
         self.model, self.lm, self.vocab, self.settings = model, lm, vocab, settings
         self._phrases = self._noun_phrases()
+        # the relation predicates each relation phrase means, as the parser reads it
+        self.relation_predicates = {rel: self._relation_predicates(rel) for rel, _ in vocab.relation_phrases}
 
     def _predicates(self, words: tuple[str, ...]) -> tuple[str, ...]:
         """Category predicates of a noun phrase's words (articles and unknown words have none)."""
@@ -156,6 +158,18 @@ class Generator:
         out.sort(key=lambda wp: -self.lm.logprob(wp[0]))
         return out
 
+    def _relation_predicates(self, rel: tuple[str, ...]) -> tuple[str, ...]:
+        """The relation predicates of the parser's best parse of "<noun> <rel> the <noun>": "front-rel" for "in
+        front of", not the weak "in-rel" and "of-rel" its other words could carry. Without a parse, every
+        relation predicate of the phrase's words."""
+        index = self.model.grounding.rel_index
+        noun = max(self.vocab.nouns, key=lambda w: self.lm.unigrams.get(w, 0), default=None)
+        if noun is not None:
+            cands = self.model.candidates(tuple(self.vocab.token(w) for w in (noun, *rel, "the", noun)), 1)
+            if cands and (used := tuple(r for r in cands[0].graph.relations if r in index)):
+                return used
+        return tuple(r for w in rel if (r := f"{self.vocab.token(w).lemma}{RELATION_SUFFIX}") in index)
+
     def _word_evidence(self, scene: _Scene, preds: tuple[str, ...]) -> np.ndarray:
         """``[E]``: how likely all of a phrase's predicates hold of each segment, ``Σ log σ(score)``: a word the
         classifier barely accepts costs more than one it is sure of, and every word costs something."""
@@ -164,10 +178,10 @@ class Generator:
             return np.zeros(scene.num_segments)
         return -np.logaddexp(0.0, -scene.scores[0][idx]).sum(axis=0)
 
-    def _relation_evidence(self, scene: _Scene, words: tuple[str, ...], a: int, b: int) -> float:
+    def _relation_evidence(self, scene: _Scene, rel: tuple[str, ...], a: int, b: int) -> float:
         """How much more (a, b) scores for a relation phrase's predicates than the scene's other pairs."""
-        idx = [self.model.grounding.rel_index[r] for w in words
-               if (r := f"{self.vocab.token(w).lemma}{RELATION_SUFFIX}") in self.model.grounding.rel_index]  # fmt: skip
+        names = self.relation_predicates.get(rel) or self._relation_predicates(rel)
+        idx = [self.model.grounding.rel_index[r] for r in names]
         E = scene.num_segments
         if not idx or E < 3:
             return 0.0
@@ -216,9 +230,9 @@ class Generator:
         return contains, unique
 
     def _landmark_options(self, scene: _Scene, e: int, contains: dict, unique: dict, depth: int) -> list:
-        """Descriptions of a landmark: its unique phrase first, else its most probable ones; recursively
-        relational ones when depth allows."""
-        opts = [unique[e]] if unique[e] is not None else contains[e][:2]
+        """Descriptions of a landmark: its unique phrase and its most probable ones (the ranking weighs a
+        unique phrase's weaker words against the others), recursively relational ones when depth allows."""
+        opts = list(dict.fromkeys(([unique[e]] if unique[e] is not None else []) + contains[e][:2]))
         out = [(tuple(opts_w), None) for opts_w in opts]
         if depth > 1:
             for d in self._search(scene, e, depth - 1, contains, unique, relational=True, limit=2):

@@ -20,6 +20,7 @@ __all__ = ["Vocabulary", "build_vocabulary"]
 
 NOUN_TAGS = ("NOUN", "PROPN")
 HEAD_MODIFIERS = ("ADJ", "NUM", "ADV")
+MODIFIER_TAGS = ("ADJ", "PROPN")  # the tagger calls a colour before a noun PROPN in fragments ("small red ball")
 MAX_RELATION_SPAN = 4
 
 
@@ -50,11 +51,16 @@ def _has_relation(lexicon: Lexicon, tok: Token) -> bool:
 
 
 def _landmark_head(toks: Sequence[Token], start: int) -> int | None:
-    """Index of the head noun of the noun phrase that starts at ``start`` (after its determiner)."""
+    """Index of the head noun of the noun phrase that starts at ``start`` (after its determiner): the last of
+    its nouns ("cube" of "the right hand cube", "red" tagged PROPN in "the red cube")."""
     i = start
     while i < len(toks) and toks[i].pos in HEAD_MODIFIERS:
         i += 1
-    return i if i < len(toks) and toks[i].pos in NOUN_TAGS else None
+    if i >= len(toks) or toks[i].pos not in NOUN_TAGS:
+        return None
+    while i + 1 < len(toks) and toks[i + 1].pos in NOUN_TAGS:
+        i += 1
+    return i
 
 
 NP_TAGS = ("DET", *HEAD_MODIFIERS, *NOUN_TAGS)
@@ -78,23 +84,27 @@ def build_vocabulary(
     min_relation_count: int = 5,
 ) -> Vocabulary:
     """Nouns are the heads of the noun phrases people wrote (the opening one and the landmark after a relation
-    phrase), adjectives the modifiers before them; both need a category predicate in the lexicon."""
+    phrase) that also head the opening one, the phrase for the object pointed at, ``min_count`` times ("hand"
+    of "on the left hand side" names no object); adjectives are the modifiers before them. Both need a
+    category predicate in the lexicon."""
     analyses: dict[str, Counter[Token]] = defaultdict(Counter)
     heads: Counter[str] = Counter()
+    referents: Counter[str] = Counter()
     modifiers: Counter[str] = Counter()
     spans: Counter[tuple[str, ...]] = Counter()
 
     def noun_phrase(np_toks: Sequence[Token]) -> None:
         heads[np_toks[-1].text.lower()] += 1
-        modifiers.update(t.text.lower() for t in np_toks[:-1] if t.pos == "ADJ")
+        modifiers.update(t.text.lower() for t in np_toks[:-1] if t.pos in MODIFIER_TAGS)
 
     for toks in utterances:
         for t in toks:
             analyses[t.text.lower()][t] += 1
         i = _head_noun_phrase(toks)
-        if not i:
-            continue
+        if not i or (i < len(toks) and toks[i].text.lower() == "of"):
+            continue  # no opening noun phrase, or it names a part ("ontop of", "the front of")
         noun_phrase(toks[:i])
+        referents[toks[i - 1].text.lower()] += 1
         for j in range(i + 1, min(len(toks), i + MAX_RELATION_SPAN + 1)):
             if toks[j].pos != "DET" or toks[i].pos in NP_TAGS:
                 continue
@@ -115,7 +125,8 @@ def build_vocabulary(
         return n >= min_count and 2 * n >= total[w]
 
     nouns = {w: p for w, n in heads.items()
-             if mostly(heads, w, n) and (p := _category_predicate(lexicon, tokens[w], "N"))}  # fmt: skip
+             if mostly(heads, w, n) and referents[w] >= min_count
+             and (p := _category_predicate(lexicon, tokens[w], "N"))}  # fmt: skip
     adjectives = {w: p for w, n in modifiers.items()
                   if mostly(modifiers, w, n) and (p := _category_predicate(lexicon, tokens[w], "N/N"))}  # fmt: skip
     phrases = [(p, n) for p, n in spans.most_common() if n >= min_relation_count][:max_relation_phrases]
