@@ -66,14 +66,25 @@ def _landmark_head(toks: Sequence[Token], start: int) -> int | None:
 NP_TAGS = ("DET", *HEAD_MODIFIERS, *NOUN_TAGS)
 
 
-def _head_noun_phrase(toks: Sequence[Token]) -> int:
-    """Length of the utterance's opening noun phrase ("the small red ball" of "... on top of ..."), 0 if none."""
-    n = 0
-    while n < len(toks) and toks[n].pos in NP_TAGS:
-        n += 1
-    while n and toks[n - 1].pos not in NOUN_TAGS:
-        n -= 1
-    return n
+def _referent_phrase(toks: Sequence[Token]) -> tuple[int, int]:
+    """(start, end) of the utterance's first noun phrase, the one for the object pointed at ("the small red ball"
+    of "the small red ball on top of ...", "an orange bottle" of "there is an orange bottle on the table");
+    (0, 0) if none."""
+    i = 0
+    while i < len(toks):
+        if toks[i].pos not in NP_TAGS:
+            i += 1
+            continue
+        j = i
+        while j < len(toks) and toks[j].pos in NP_TAGS:
+            j += 1
+        end = j
+        while end > i and toks[end - 1].pos not in NOUN_TAGS:
+            end -= 1
+        if end > i:
+            return i, end
+        i = j
+    return 0, 0
 
 
 def build_vocabulary(
@@ -83,8 +94,8 @@ def build_vocabulary(
     max_relation_phrases: int = 20,
     min_relation_count: int = 5,
 ) -> Vocabulary:
-    """Nouns are the heads of the noun phrases people wrote (the opening one and the landmark after a relation
-    phrase) that also head the opening one, the phrase for the object pointed at, ``min_count`` times ("hand"
+    """Nouns are the heads of the noun phrases people wrote (the referent's, the first, and the landmark's after a
+    relation phrase) that also head the referent's, the phrase for the object pointed at, ``min_count`` times ("hand"
     of "on the left hand side" names no object); adjectives are the modifiers before them. Both need a
     category predicate in the lexicon."""
     analyses: dict[str, Counter[Token]] = defaultdict(Counter)
@@ -100,10 +111,10 @@ def build_vocabulary(
     for toks in utterances:
         for t in toks:
             analyses[t.text.lower()][t] += 1
-        i = _head_noun_phrase(toks)
+        start, i = _referent_phrase(toks)
         if not i or (i < len(toks) and toks[i].text.lower() == "of"):
-            continue  # no opening noun phrase, or it names a part ("ontop of", "the front of")
-        noun_phrase(toks[:i])
+            continue  # no noun phrase, or it names a part ("ontop of", "the front of")
+        noun_phrase(toks[start:i])
         referents[toks[i - 1].text.lower()] += 1
         for j in range(i + 1, min(len(toks), i + MAX_RELATION_SPAN + 1)):
             if toks[j].pos != "DET" or toks[i].pos in NP_TAGS:
