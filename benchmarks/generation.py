@@ -75,7 +75,8 @@ def main() -> None:
     print(f"{report['targets']} targets: median {med['default']:.3f} s, "
           f"mean {report['mean_seconds_per_target']:.3f} s, "
           f"max {report['max_seconds_per_target']:.3f} s per description; without the prefilter median "
-          f"{med['no_prefilter']:.3f} s ({report['speedup_vs_no_prefilter']:.1f}x slower)")  # fmt: skip
+          f"{med['no_prefilter']:.3f} s (the prefilter's speedup on the same targets: "
+          f"{report['speedup_vs_no_prefilter']:.2f}x)")  # fmt: skip
     if args.out:
         atomic_write_json(args.out, report)
 
