@@ -84,6 +84,15 @@ def test_generation_task_writes_table3(trained, small_corpus, gold_lexicon_path)
     assert models == {"lsp_det", "lsp", "incremental"}
     assert len([d for d in report["descriptions"] if d["model"] == "lsp_det"]) == 8  # one per held-out scene
     json.dumps(report)
+    every = generation_task(_compose("evaluate", [*overrides, "task.objects=all", "task.variants=[lsp_det]"]))
+    described = [d for d in every["descriptions"] if d["model"] == "lsp_det"]
+    corpus, _, _ = prepare(_compose("evaluate", overrides))
+    held = {d["scene"] for d in described}
+    assert len(described) == sum(len(corpus.scenes[s].objects) for s in held) > 8  # every object, once
+    assert {d["target"] for d in described if d["scene"] == "1"} == {o.id for o in corpus.scenes["1"].objects}
+    assert every["table3"]["human"] == report["table3"]["human"]  # people described the targets only
+    with pytest.raises(ValueError, match="task.objects"):
+        generation_task(_compose("evaluate", [*overrides, "task.objects=some"]))
 
 
 @pytest.mark.slow

@@ -12,5 +12,5 @@ min_count: 2            # words and relation phrases seen fewer times in trainin
 min_relation_count: 5   # relation phrases seen fewer times are not generated
 prefilter: true         # try a phrase on a segment only where its words' classifiers fire (false: LSP on every phrase)
 lsp_weight: 30.0        # ranking: log p(z) + lsp_weight * (Σ log σ(word scores on their objects) + relation_weight * relation contrast); 0: LM only, as the paper
-relation_weight: 3.0    # the relation's score on (target, landmark) minus its mean over the scene's other pairs
+relation_weight: 1.0    # the relation predicate's score on (target, landmark) minus its mean over the scene's other pairs, next to the words' (1: the same footing)
 solver: highs           # inference during the search (lp, highs, milp): HiGHS needs no compilation per new problem shape

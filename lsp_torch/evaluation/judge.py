@@ -147,10 +147,12 @@ def dice(a: set[str], b: set[str]) -> float:
     return 2 * len(a & b) / (len(a) + len(b))
 
 
-def aggregate(judgements: Sequence[tuple[Judgement, float, float]]) -> dict[str, float]:
+def aggregate(judgements: Sequence[tuple[Judgement, float, float | None]]) -> dict[str, float]:
     """Table III's row from (judgement, weight, dice) triples: adjectives and nouns as shares of words,
-    relations and nouns+relations as shares of relational descriptions, unique and Dice as shares of all."""
+    relations and nouns+relations as shares of relational descriptions, unique as a share of all, Dice over
+    the triples that have one (objects nobody described have no patterns to compare with)."""
     w = sum(wt for _, wt, _ in judgements)
+    w_dice = sum(wt for _, wt, d in judgements if d is not None)
     adj = sum(j.adjectives * wt for j, wt, _ in judgements)
     nouns = sum(j.nouns * wt for j, wt, _ in judgements)
     rel = sum(j.relational * wt for j, wt, _ in judgements)
@@ -160,6 +162,6 @@ def aggregate(judgements: Sequence[tuple[Judgement, float, float]]) -> dict[str,
         "relations": sum(j.relation_correct * wt for j, wt, _ in judgements) / rel if rel else 0.0,
         "nouns_relations": sum(j.nouns_relation_correct * wt for j, wt, _ in judgements) / rel if rel else 0.0,
         "unique": sum(j.unique * wt for j, wt, _ in judgements) / w if w else 0.0,
-        "dice": sum(d * wt for _, wt, d in judgements) / w if w else 0.0,
+        "dice": sum(d * wt for _, wt, d in judgements if d is not None) / w_dice if w_dice else 0.0,
         "relational_share": rel / w if w else 0.0,
     }

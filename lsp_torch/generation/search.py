@@ -59,7 +59,7 @@ class GenerationSettings:
     prefilter: bool = True  # try a phrase on a segment only where its words' classifiers fire
     solver: str = "highs"  # LSP's inference during the search: a vertex solver needs no compilation per new shape
     lsp_weight: float = 30.0  # weight of the classifiers' evidence next to log p(z); 0: the paper's LM only
-    relation_weight: float = 3.0  # the relation's contrast against the scene's other pairs, relative to the words
+    relation_weight: float = 1.0  # the relation's contrast against the scene's other pairs, relative to the words
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
