@@ -70,12 +70,12 @@ def _verdict(j: Judgement) -> dict[str, Any]:
             "adjectives": f"{j.adjectives_correct}/{j.adjectives}"}  # fmt: skip
 
 
-def _objects(scene: Scene, examples: int, every_object: bool) -> list[tuple[str, float]]:
+def _objects(scene: Scene, examples: int, every_object: bool) -> list[tuple[str, int]]:
     """(object, weight) to describe in a held-out scene: its target, weighted by the descriptions people wrote of
     it (Table III), or (``task.objects=all``) every annotated object once."""
     if every_object:
-        return [(o.id, 1.0) for o in scene.objects]
-    return [(scene.target, float(examples))] if scene.target else []
+        return [(o.id, 1) for o in scene.objects]
+    return [(scene.target, examples)] if scene.target else []
 
 
 def generation_task(cfg: DictConfig) -> dict[str, Any]:
@@ -119,7 +119,7 @@ def generation_task(cfg: DictConfig) -> dict[str, Any]:
                 for obj, weight in _objects(scene, n, every_object):
                     seg = p.segment_of(obj)
                     if seg is None:
-                        no_segment += int(weight)
+                        no_segment += weight
                         continue
                     t0 = time.perf_counter()
                     d = gen.describe(p.features, seg)
