@@ -121,3 +121,17 @@ def test_vocabulary_takes_nouns_from_referents_and_colours_the_tagger_calls_prop
     assert set(vocab.nouns) == {"ball", "cube"}  # not "hand", "side" (no object) nor "ontop" (a part: "of")
     assert {"small", "red", "blue"} <= set(vocab.adjectives)
     assert (("in", "front", "of"), 1) in vocab.relation_phrases
+
+
+def test_vocabulary_keeps_a_noun_the_tagger_mostly_calls_aux() -> None:
+    """In fragments the tagger says AUX for "can" (and NOUN for the colour before it); "can" is a noun, generated
+    with its NOUN reading, and the colours stay adjectives."""
+    texts = ["the blue can", "the can", "a can", "there is a can on the table", "the yellow can behind the box",
+             "the can to the left of the box", "pick up the red can", "the blue box", "the yellow box",
+             "the red box", "a blue box", "the yellow box behind the can", "there is a can next to the box"]  # fmt: skip
+    toks = tokenize_many(texts)
+    assert [t.pos for t in toks[0]] == ["DET", "NOUN", "AUX"]
+    vocab = build_vocabulary(toks, induce_lexicon(texts, "lsp_det"), min_count=2, min_relation_count=1)
+    assert {"can", "box"} <= set(vocab.nouns) and not {"blue", "yellow", "red"} & set(vocab.nouns)
+    assert vocab.token("can").pos == "NOUN"
+    assert {"blue", "yellow"} <= set(vocab.adjectives)

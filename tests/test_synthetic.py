@@ -14,6 +14,7 @@ from hydra import compose, initialize_config_dir
 
 from lsp_torch.config import PROJECT_ROOT, corpus_from_cfg, data_root, gold_lexicon_path
 from lsp_torch.data.corpus import CorpusError, load_corpus
+from lsp_torch.evaluation.generation import generation_task
 from lsp_torch.evaluation.gold import GoldLexicon, gold_relation
 from lsp_torch.evaluation.oracle import oracle_check
 from lsp_torch.evaluation.perception_report import perception_report
@@ -270,3 +271,21 @@ def test_jobs_asking_for_the_same_corpus_at_once_generate_it_once(tmp_path: Path
         roots = list(pool.map(ensure_corpus, [g, g], [tmp_path, tmp_path], [1, 1]))
     assert roots[0] == roots[1] and len(load_corpus(roots[0])) == 9
     assert not any(p.name.endswith(".partial") for p in (tmp_path / "synthetic").iterdir())
+
+
+def test_table3_on_a_corpus_with_a_target_per_description(synthetic: Path, tmp_path: Path) -> None:
+    """Synthetic scenes have a target per description, not per scene: each described object is generated for
+    once, weighted by its descriptions, and judged against the generated annotation."""
+    overrides = ["data=synthetic", f"data.root={synthetic}", "folds=2", "n_jobs=1", "trainer.epochs=1",
+                 "trainer.eval_every=0", "trainer.progress=false", "logger=none", f"paths.cache_dir={tmp_path}",
+                 "task=generation", "task.variants=[lsp_det]", f"run_dir={tmp_path / 'run'}"]  # fmt: skip
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        cfg = compose("evaluate", overrides=overrides)
+    report = generation_task(cfg)
+    corpus = load_corpus(synthetic)
+    described = {(ex.scene_id, ex.target) for ex in corpus.examples}
+    rows = [d for d in report["descriptions"] if d["model"] == "lsp_det"]
+    assert {(d["scene"], d["target"]) for d in rows} <= described
+    assert sum(d["examples"] for d in rows) + report["examples_without_target_segment"] == len(corpus.examples)
+    assert len(rows) > len({d["scene"] for d in rows})  # more than one object per scene
+    assert report["table3"]["lsp_det"]["nouns"] > 0.0 and report["table3"]["incremental"]["unique"] > 0.9

@@ -1,13 +1,13 @@
 """Table III of the seed paper, judged automatically: ``python evaluate.py task=generation``.
 
-For each held-out fold and model (LSP+det, LSP), every held-out scene's target is described by that fold's
-model with its fold's LM and vocabulary (the description is the same for every person who described that
-scene, so it is generated once and weighted by their number). Rows: the models, the relational Incremental
-Algorithm on the annotation (oracle perception) and the human descriptions themselves, all judged by
-``judge``. Dice compares each description's attribute set with the patterns people wrote for that scene.
-``task.objects=all`` describes every annotated object of the held-out scenes once instead (the targets alone
-are few, and both models can sit at the ceiling on them); Dice then covers the targets only, and the human row
-stays the targets' descriptions.
+For each held-out fold and model (LSP+det, LSP), every object the held-out descriptions are about (GRE3D3: each
+scene's target; a corpus with a target per description: each of them) is described by that fold's model with
+its fold's LM and vocabulary, once, weighted by the number of descriptions of it. Rows: the models, the
+relational Incremental Algorithm on the annotation (oracle perception) and the human descriptions themselves,
+all judged by ``judge``. Dice compares each description's attribute set with the patterns people wrote for
+that object. ``task.objects=all`` describes every annotated object of the held-out scenes once instead (the
+targets alone are few, and both models can sit at the ceiling on them); Dice then covers the described objects
+only, and the human row stays the people's descriptions.
 """
 
 from __future__ import annotations
@@ -15,13 +15,14 @@ from __future__ import annotations
 import logging
 import time
 from collections import defaultdict
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
 from lsp_torch.config import gold_lexicon_path, resolve_path
-from lsp_torch.data.corpus import Corpus, Scene
+from lsp_torch.data.corpus import Corpus
 from lsp_torch.evaluation.gold import GoldLexicon
 from lsp_torch.evaluation.judge import Judgement, aggregate, dice, judge
 from lsp_torch.experiment import fold_model_path, load_fold_model, prepare, train
@@ -29,7 +30,7 @@ from lsp_torch.generation.incremental import describe_annotated
 from lsp_torch.generation.search import GenerationSettings, fit_generator
 from lsp_torch.learning.data import make_instances
 
-__all__ = ["generation_task", "generation_settings", "scene_patterns"]
+__all__ = ["generation_task", "generation_settings", "target_patterns"]
 
 log = logging.getLogger(__name__)
 VARIANTS = ("lsp_det", "lsp")
@@ -47,12 +48,12 @@ def generation_settings(cfg: DictConfig) -> GenerationSettings:
     )  # fmt: skip
 
 
-def scene_patterns(corpus: Corpus) -> dict[str, list[set[str]]]:
-    """The attribute patterns people wrote, per scene."""
-    out: dict[str, list[set[str]]] = defaultdict(list)
+def target_patterns(corpus: Corpus) -> dict[tuple[str, str], list[set[str]]]:
+    """The attribute patterns people wrote, per (scene, target) described."""
+    out: dict[tuple[str, str], list[set[str]]] = defaultdict(list)
     for ex in corpus.examples:
-        if ex.pattern:
-            out[ex.scene_id].append(set(ex.pattern.split()))
+        if ex.pattern and ex.target:
+            out[(ex.scene_id, ex.target)].append(set(ex.pattern.split()))
     return out
 
 
@@ -60,9 +61,9 @@ def _mean_dice(attrs: set[str], patterns: list[set[str]]) -> float:
     return sum(dice(attrs, p) for p in patterns) / len(patterns) if patterns else 0.0
 
 
-def _dice_of(j: Judgement, scene: Scene, obj: str, patterns: dict[str, list[set[str]]]) -> float | None:
-    """Dice against what people wrote of the scene's target (None for the objects nobody described)."""
-    return _mean_dice(j.attributes, patterns[scene.id]) if obj == scene.target else None
+def _dice(j: Judgement, patterns: list[set[str]] | None) -> float | None:
+    """Dice against what people wrote of this object (None for objects nobody described)."""
+    return _mean_dice(j.attributes, patterns) if patterns else None
 
 
 def _verdict(j: Judgement) -> dict[str, Any]:
@@ -70,12 +71,24 @@ def _verdict(j: Judgement) -> dict[str, Any]:
             "adjectives": f"{j.adjectives_correct}/{j.adjectives}"}  # fmt: skip
 
 
-def _objects(scene: Scene, examples: int, every_object: bool) -> list[tuple[str, int]]:
-    """(object, weight) to describe in a held-out scene: its target, weighted by the descriptions people wrote of
-    it (Table III), or (``task.objects=all``) every annotated object once."""
+def _objects(corpus: Corpus, test: Sequence[int], every_object: bool) -> tuple[list[tuple[str, str, int]], int]:
+    """(scene, object, weight) to describe for a fold's held-out examples, and how many examples name no target.
+
+    Table III: each object people described, weighted by their descriptions of it (GRE3D3 has one target per
+    scene, other corpora one per description); ``task.objects=all``: every annotated object of the held-out
+    scenes once."""
+    counts: dict[tuple[str, str], int] = defaultdict(int)
+    untargeted = 0
+    for i in test:
+        ex = corpus.examples[i]
+        if ex.target:
+            counts[(ex.scene_id, ex.target)] += 1
+        else:
+            untargeted += 1
     if every_object:
-        return [(o.id, 1) for o in scene.objects]
-    return [(scene.target, examples)] if scene.target else []
+        scenes = sorted({corpus.examples[i].scene_id for i in test})
+        return [(sid, o.id, 1) for sid in scenes for o in corpus.scenes[sid].objects], untargeted
+    return [(sid, obj, n) for (sid, obj), n in sorted(counts.items())], untargeted
 
 
 def generation_task(cfg: DictConfig) -> dict[str, Any]:
@@ -86,7 +99,7 @@ def generation_task(cfg: DictConfig) -> dict[str, Any]:
     corpus, perceived, folds = prepare(cfg)
     gold = GoldLexicon.load(gold_lexicon_path(cfg))
     settings = generation_settings(cfg)
-    patterns = scene_patterns(corpus)
+    patterns = target_patterns(corpus)
     objects = str(cfg.task.get("objects", "targets"))
     if objects not in ("targets", "all"):
         raise ValueError(f"task.objects must be targets or all, got {objects!r}")
@@ -101,49 +114,45 @@ def generation_task(cfg: DictConfig) -> dict[str, Any]:
     seconds: list[float] = []
     no_segment = 0
     for fold in folds:
-        by_scene: dict[str, int] = defaultdict(int)
         for i in fold.test:
-            by_scene[corpus.examples[i].scene_id] += 1
             ex = corpus.examples[i]
-            hj = judge(ex.text, corpus.scenes[ex.scene_id], ex.target, gold)
-            rows["human"].append((hj, 1.0, _mean_dice(hj.attributes, patterns[ex.scene_id])))
+            if ex.target:
+                hj = judge(ex.text, corpus.scenes[ex.scene_id], ex.target, gold)
+                rows["human"].append((hj, 1, _mean_dice(hj.attributes, patterns[(ex.scene_id, ex.target)])))
+        todo, untargeted = _objects(corpus, fold.test, every_object)
+        no_segment += untargeted + sum(w for sid, obj, w in todo if perceived[sid].segment_of(obj) is None)
         train_tokens = [inst.tokens for inst in make_instances(corpus, fold.train, perceived, merge=False)]
         held_out = {inst.scene_id for inst in make_instances(corpus, fold.test, perceived)}
         for v in variants:
             model, _ = load_fold_model(Path(run_dir) / v, fold.index, cfg.solver.name, held_out)
             gen = fit_generator(model, train_tokens, settings)
-            for sid, n in sorted(by_scene.items()):
+            for sid, obj, weight in todo:
                 scene, p = corpus.scenes[sid], perceived[sid]
-                if not scene.target and not every_object:
-                    no_segment += n
-                for obj, weight in _objects(scene, n, every_object):
-                    seg = p.segment_of(obj)
-                    if seg is None:
-                        no_segment += weight
-                        continue
-                    t0 = time.perf_counter()
-                    d = gen.describe(p.features, seg)
-                    seconds.append(time.perf_counter() - t0)
-                    text = d.text if d is not None else ""
-                    j = judge(text, scene, obj, gold)
-                    rows[v].append((j, weight, _dice_of(j, scene, obj, patterns)))
-                    descriptions.append({"scene": sid, "target": obj, "model": v, "fold": fold.index, "text": text,
-                                         "examples": weight, "lsp_unique": bool(d and d.unique),
-                                         "judged": _verdict(j)})  # fmt: skip
-        for sid, n in sorted(by_scene.items()):
+                seg = p.segment_of(obj)
+                if seg is None:
+                    continue
+                t0 = time.perf_counter()
+                d = gen.describe(p.features, seg)
+                seconds.append(time.perf_counter() - t0)
+                text = d.text if d is not None else ""
+                j = judge(text, scene, obj, gold)
+                rows[v].append((j, weight, _dice(j, patterns.get((sid, obj)))))
+                descriptions.append({"scene": sid, "target": obj, "model": v, "fold": fold.index, "text": text,
+                                     "examples": weight, "lsp_unique": bool(d and d.unique),
+                                     "judged": _verdict(j)})  # fmt: skip
+        for sid, obj, weight in todo:
             scene = corpus.scenes[sid]
-            for obj, weight in _objects(scene, n, every_object):
-                ia = describe_annotated(scene, obj).text
-                j = judge(ia, scene, obj, gold)
-                rows["incremental"].append((j, weight, _dice_of(j, scene, obj, patterns)))
-                descriptions.append({"scene": sid, "target": obj, "model": "incremental", "fold": fold.index,
-                                     "text": ia, "examples": weight})  # fmt: skip
+            ia = describe_annotated(scene, obj).text
+            j = judge(ia, scene, obj, gold)
+            rows["incremental"].append((j, weight, _dice(j, patterns.get((sid, obj)))))
+            descriptions.append({"scene": sid, "target": obj, "model": "incremental", "fold": fold.index,
+                                 "text": ia, "examples": weight})  # fmt: skip
     seconds.sort()
     return {
         "table3": {k: aggregate(v) for k, v in rows.items()},
         "examples": sum(len(f.test) for f in folds),
         "objects": objects,
-        "examples_without_target_segment": no_segment // max(len(variants), 1),
+        "examples_without_target_segment": no_segment,
         "median_seconds_per_target": seconds[len(seconds) // 2] if seconds else 0.0,
         "split": cfg.split,
         "segmentation": cfg.segmentation.mode,

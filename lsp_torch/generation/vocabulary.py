@@ -64,6 +64,7 @@ def _landmark_head(toks: Sequence[Token], start: int) -> int | None:
 
 
 NP_TAGS = ("DET", *HEAD_MODIFIERS, *NOUN_TAGS)
+CONTENT_TAGS = (*HEAD_MODIFIERS, *NOUN_TAGS)
 
 
 def _referent_phrase(toks: Sequence[Token]) -> tuple[int, int]:
@@ -83,6 +84,8 @@ def _referent_phrase(toks: Sequence[Token]) -> tuple[int, int]:
             end -= 1
         if end > i:
             return i, end
+        if j < len(toks) and toks[j].text.lower() == "of":
+            return 0, 0  # a partitive: "smaller of the green cubes" names no referent by a noun
         i = j
     return 0, 0
 
@@ -97,16 +100,19 @@ def build_vocabulary(
     """Nouns are the heads of the noun phrases people wrote (the referent's, the first, and the landmark's after a
     relation phrase) that also head the referent's, the phrase for the object pointed at, ``min_count`` times ("hand"
     of "on the left hand side" names no object); adjectives are the modifiers before them. Both need a
-    category predicate in the lexicon."""
+    category predicate in the lexicon, looked up (and later generated) with the tag the word had in that role:
+    "can" is a noun where the tagger said NOUN, though it says AUX more often ("the blue can")."""
     analyses: dict[str, Counter[Token]] = defaultdict(Counter)
-    heads: Counter[str] = Counter()
+    heads: dict[str, Counter[Token]] = defaultdict(Counter)
     referents: Counter[str] = Counter()
-    modifiers: Counter[str] = Counter()
+    modifiers: dict[str, Counter[Token]] = defaultdict(Counter)
     spans: Counter[tuple[str, ...]] = Counter()
 
     def noun_phrase(np_toks: Sequence[Token]) -> None:
-        heads[np_toks[-1].text.lower()] += 1
-        modifiers.update(t.text.lower() for t in np_toks[:-1] if t.pos in MODIFIER_TAGS)
+        heads[np_toks[-1].text.lower()][np_toks[-1]] += 1
+        for t in np_toks[:-1]:
+            if t.pos in MODIFIER_TAGS:
+                modifiers[t.text.lower()][t] += 1
 
     for toks in utterances:
         for t in toks:
@@ -129,16 +135,24 @@ def build_vocabulary(
                 noun_phrase(toks[j + 1 : head + 1])
                 break
     tokens = {w: c.most_common(1)[0][0] for w, c in analyses.items()}
-    total = {w: sum(c.values()) for w, c in analyses.items()}
 
-    def mostly(counter: Counter[str], w: str, n: int) -> bool:
-        # "right" heads "the one on the right" now and then, but mostly sits inside "to the right of"
-        return n >= min_count and 2 * n >= total[w]
+    def mostly(role: dict[str, Counter[Token]], w: str) -> bool:
+        """Seen ``min_count`` times in the role, and in it at least half the times it was tagged a content word
+        (not counting the tagger's AUX for "can"): "right" heads "the one on the right" now and then, but mostly
+        sits inside "to the right of"; "yellow" heads "the yellow" when "can" after it is taken for AUX."""
+        n = sum(role[w].values())
+        content = sum(c for t, c in analyses[w].items() if t.pos in CONTENT_TAGS)
+        return n >= min_count and 2 * n >= content
 
-    nouns = {w: p for w, n in heads.items()
-             if mostly(heads, w, n) and referents[w] >= min_count
-             and (p := _category_predicate(lexicon, tokens[w], "N"))}  # fmt: skip
-    adjectives = {w: p for w, n in modifiers.items()
-                  if mostly(modifiers, w, n) and (p := _category_predicate(lexicon, tokens[w], "N/N"))}  # fmt: skip
+    def in_role(role: dict[str, Counter[Token]], w: str) -> Token:
+        return role[w].most_common(1)[0][0]
+
+    nouns = {w: p for w in heads
+             if mostly(heads, w) and referents[w] >= min_count
+             and (p := _category_predicate(lexicon, in_role(heads, w), "N"))}  # fmt: skip
+    adjectives = {w: p for w in modifiers
+                  if mostly(modifiers, w)
+                  and (p := _category_predicate(lexicon, in_role(modifiers, w), "N/N"))}  # fmt: skip
+    tokens |= {w: in_role(heads, w) for w in nouns} | {w: in_role(modifiers, w) for w in adjectives}
     phrases = [(p, n) for p, n in spans.most_common() if n >= min_relation_count][:max_relation_phrases]
     return Vocabulary(nouns, adjectives, phrases, tokens)
