@@ -128,7 +128,8 @@ def test_vocabulary_keeps_a_noun_the_tagger_mostly_calls_aux() -> None:
     with its NOUN reading, and the colours stay adjectives."""
     texts = ["the blue can", "the can", "a can", "there is a can on the table", "the yellow can behind the box",
              "the can to the left of the box", "pick up the red can", "the blue box", "the yellow box",
-             "the red box", "a blue box", "the yellow box behind the can", "there is a can next to the box"]  # fmt: skip
+             "the red box", "a blue box", "the yellow box behind the can",
+             "there is a can next to the box"]  # fmt: skip
     toks = tokenize_many(texts)
     assert [t.pos for t in toks[0]] == ["DET", "NOUN", "AUX"]
     vocab = build_vocabulary(toks, induce_lexicon(texts, "lsp_det"), min_count=2, min_relation_count=1)
