@@ -50,6 +50,13 @@ def _has_relation(lexicon: Lexicon, tok: Token) -> bool:
     return any(p.name.endswith(RELATION_SUFFIX) for e in lexicon.lookup(tok) for p in predicates_of(e.term))
 
 
+def _retag(lexicon: Lexicon, toks: Sequence[Token]) -> list[Token]:
+    """The tokens with a word the tagger called AUX but the lexicon knows as a noun retagged NOUN: in fragments
+    the tagger reads "the blue can" as DET NOUN AUX."""
+    return [Token(t.text, t.lemma, "NOUN") if t.pos == "AUX" and _category_predicate(lexicon, t, "N") else t
+            for t in toks]  # fmt: skip
+
+
 def _landmark_head(toks: Sequence[Token], start: int) -> int | None:
     """Index of the head noun of the noun phrase that starts at ``start`` (after its determiner): the last of
     its nouns ("cube" of "the right hand cube", "red" tagged PROPN in "the red cube")."""
@@ -100,8 +107,9 @@ def build_vocabulary(
     """Nouns are the heads of the noun phrases people wrote (the referent's, the first, and the landmark's after a
     relation phrase) that also head the referent's, the phrase for the object pointed at, ``min_count`` times ("hand"
     of "on the left hand side" names no object); adjectives are the modifiers before them. Both need a
-    category predicate in the lexicon, looked up (and later generated) with the tag the word had in that role:
-    "can" is a noun where the tagger said NOUN, though it says AUX more often ("the blue can")."""
+    category predicate in the lexicon, looked up (and later generated) with the tag the word had in that role;
+    "can", which the tagger mostly calls AUX in fragments ("the blue can"), counts as the noun the lexicon
+    knows."""
     analyses: dict[str, Counter[Token]] = defaultdict(Counter)
     heads: dict[str, Counter[Token]] = defaultdict(Counter)
     referents: Counter[str] = Counter()
@@ -114,7 +122,7 @@ def build_vocabulary(
             if t.pos in MODIFIER_TAGS:
                 modifiers[t.text.lower()][t] += 1
 
-    for toks in utterances:
+    for toks in (_retag(lexicon, u) for u in utterances):
         for t in toks:
             analyses[t.text.lower()][t] += 1
         start, i = _referent_phrase(toks)
@@ -137,9 +145,8 @@ def build_vocabulary(
     tokens = {w: c.most_common(1)[0][0] for w, c in analyses.items()}
 
     def mostly(role: dict[str, Counter[Token]], w: str) -> bool:
-        """Seen ``min_count`` times in the role, and in it at least half the times it was tagged a content word
-        (not counting the tagger's AUX for "can"): "right" heads "the one on the right" now and then, but mostly
-        sits inside "to the right of"; "yellow" heads "the yellow" when "can" after it is taken for AUX."""
+        """Seen ``min_count`` times in the role, and in it at least half the times it was tagged a content word:
+        "right" heads "the one on the right" now and then, but mostly sits inside "to the right of"."""
         n = sum(role[w].values())
         content = sum(c for t, c in analyses[w].items() if t.pos in CONTENT_TAGS)
         return n >= min_count and 2 * n >= content
