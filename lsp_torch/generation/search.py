@@ -34,7 +34,7 @@ from lsp_torch.generation.vocabulary import Vocabulary, build_vocabulary
 from lsp_torch.inference.solve import make_solver
 from lsp_torch.learning.model import LSPModel
 from lsp_torch.perception.features import SceneFeatures
-from lsp_torch.semantics.lexicon import RELATION_SUFFIX
+from lsp_torch.semantics.lexicon import relation_name
 
 __all__ = ["GenerationSettings", "Description", "Generator", "MODES", "fit_generator"]
 
@@ -168,7 +168,7 @@ class Generator:
             cands = self.model.candidates(tuple(self.vocab.token(w) for w in (noun, *rel, "the", noun)), 1)
             if cands and (used := tuple(r for r in cands[0].graph.relations if r in index)):
                 return used
-        return tuple(r for w in rel if (r := f"{self.vocab.token(w).lemma}{RELATION_SUFFIX}") in index)
+        return tuple(r for w in rel if (r := relation_name(self.vocab.token(w).lemma)) in index)
 
     def _word_evidence(self, scene: _Scene, preds: tuple[str, ...]) -> np.ndarray:
         """``[E]``: how likely all of a phrase's predicates hold of each segment, ``Σ log σ(score)``: a word the

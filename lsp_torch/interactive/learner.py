@@ -9,6 +9,7 @@ are written atomically, so a restart resumes from there and learns what the log 
 
 from __future__ import annotations
 
+import copy
 import logging
 import queue
 import threading
@@ -179,23 +180,51 @@ class OnlineLearner:
         return Instance(item.text, tokens, item.scene, gold, item.segment, 1, False, (item.seq,))
 
     def learn(self, item: Taught) -> None:
-        """Grow the lexicon if needed, then take the steps on the example with replay; checkpoint."""
-        inst = self._instance(item)
+        """Learn one example: grow the lexicon if needed, take the steps with replay, checkpoint.
+
+        A failing example is reported (logged, in ``errors``) and skipped: the model, the texts and the optimiser
+        stay as they were, and the checkpoint records it as handled so a restart does not retry it."""
         with self.lock:
-            self.texts.append(item.text)
+            texts = [*self.texts, item.text]
+            model, optimizer = self.model, self._optimizer
+            params = [p.detach().clone() for p in model.parameters()]
+            opt_state = copy.deepcopy(optimizer.state_dict())
+        try:
+            inst = self._instance(item)
             words = {t.text.lower() for t in inst.tokens}
             if not words <= self._words:  # new words: new lexicon entries and predicates
-                self._words |= words
-                self.model = grow(self.model, self.texts, self.settings)
-                self._optimizer = torch.optim.Adagrad(self.model.parameters(), lr=self.settings.lr)
-            model = self.model
+                model = grow(model, texts, self.settings)
+                optimizer = torch.optim.Adagrad(model.parameters(), lr=self.settings.lr)
+            self._steps(model, optimizer, inst)
+        except Exception as e:
+            log.exception("learning example %d (%r) failed; the model is unchanged", item.seq, item.text[:80])
+            with self.lock:
+                if model is self.model:  # steps on the live model: put its weights back
+                    with torch.no_grad():
+                        for p, saved in zip(self.model.parameters(), params, strict=True):
+                            p.copy_(saved)
+                    self._optimizer.load_state_dict(opt_state)
+                self.errors.append(f"{item.seq}: {type(e).__name__}: {e}")
+                self.learned = item.seq
+            self.save()
+            return
+        with self.lock:
+            self.model, self._optimizer, self.texts = model, optimizer, texts
+            self._words |= words
+            self.replay.append(inst)
+            self.learned = item.seq
+            self.version += 1
+        self.save()
+
+    def _steps(self, model: LSPModel, optimizer: torch.optim.Optimizer, inst: Instance) -> None:
+        """``online.steps`` subgradient steps on the example with a replay sample of earlier ones."""
         stats: dict[str, Any] = {}
         for _ in range(self.settings.steps):
             k = min(self.settings.replay, len(self.replay))
             picks = [self.replay[i] for i in self._rng.choice(len(self.replay), size=k, replace=False)] if k else []
             batch = [inst, *picks]
             with self.lock:
-                self._optimizer.zero_grad()
+                optimizer.zero_grad()
                 losses = []
                 for b in batch:
                     cat, rel = model.scene_scores(self.features(b.scene_id))
@@ -208,12 +237,7 @@ class OnlineLearner:
                 l2 = sum((w**2).sum() for w in model.l2_weights())
                 loss = torch.stack(losses).mean() + 0.5 * self.settings.l2 * l2
                 loss.backward()
-                self._optimizer.step()
-        with self.lock:
-            self.replay.append(inst)
-            self.learned = item.seq
-            self.version += 1
-        self.save()
+                optimizer.step()
 
     # ---------------------------------------------------------------- reads
     def describe(self, scene: str, segment: int) -> Description | None:

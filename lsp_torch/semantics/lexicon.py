@@ -41,16 +41,18 @@ the word-skipping alternative stays.
 from __future__ import annotations
 
 import json
+import unicodedata
 from collections import Counter
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
 from lsp_torch.semantics.ccg import Category, parse_category
 from lsp_torch.semantics.logic import And, App, Exists, Lam, Pred, Presup, Term
-from lsp_torch.semantics.notation import from_string
+from lsp_torch.semantics.notation import from_string, predicate_name
 from lsp_torch.semantics.tokens import Token, tokenize_many
 
-__all__ = ["LexEntry", "Lexicon", "induce_lexicon", "predicates_of", "DETERMINER_MODES", "RELATION_SUFFIX"]
+__all__ = ["LexEntry", "Lexicon", "induce_lexicon", "predicates_of", "DETERMINER_MODES", "RELATION_SUFFIX",
+           "relation_name"]
 
 DETERMINER_MODES = ("lsp", "lsp_det")
 RELATION_SUFFIX = "-rel"
@@ -85,6 +87,11 @@ def _cat_entries(w: str, modifiers: Sequence[str]) -> list[tuple[str, str]]:
         "N\\N": f"λf.λx.f(x) ∧ {w}(x)",
     }
     return [(c, templates[c]) for c in modifiers]
+
+
+def relation_name(lemma: str) -> str:
+    """The relation predicate a word invokes ("on" -> "on-rel")."""
+    return predicate_name(lemma) + RELATION_SUFFIX
 
 
 def _rel_entry(w: str) -> tuple[str, str]:
@@ -146,6 +153,7 @@ class Lexicon:
                 self.add(word, lemma, cat, term, pos)
         if not _is_predicate_name(lemma):
             return
+        name = predicate_name(lemma)
         cat_modes: list[str] = []
         relation = False
         if pos in NOUN_TAGS:
@@ -156,14 +164,14 @@ class Lexicon:
             cat_modes, relation = ["N/N", "N\\N"], True
         elif pos in RELATION_TAGS:
             relation = True
-        for cat, term in _cat_entries(lemma, cat_modes):
+        for cat, term in _cat_entries(name, cat_modes):
             self.add(word, lemma, cat, term, pos)
         if cat_modes:
-            self.categories.add(lemma)
+            self.categories.add(name)
         if relation:
-            cat, term = _rel_entry(lemma)
+            cat, term = _rel_entry(name)
             self.add(word, lemma, cat, term, pos)
-            self.relations.add(lemma + RELATION_SUFFIX)
+            self.relations.add(relation_name(lemma))
 
     def predicate_words(self) -> tuple[dict[str, set[str]], dict[str, set[str]]]:
         """For each category and relation predicate, the words (surface forms and lemmas) that invoke it."""
@@ -227,7 +235,10 @@ def predicates_of(term: Term) -> set[Pred]:
 
 
 def _is_predicate_name(lemma: str) -> bool:
-    return bool(lemma) and lemma[0].isalpha() and all(c.isalnum() or c in "-_" for c in lemma)
+    """Whether a lemma is a word (letters of any script, digits, marks, "-", "_"), not a number or a symbol."""
+    return bool(lemma) and lemma[0].isalpha() and all(
+        c.isalnum() or c in "-_" or unicodedata.category(c).startswith("M") for c in lemma
+    )
 
 
 def induce_lexicon(

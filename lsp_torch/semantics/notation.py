@@ -9,6 +9,7 @@ unless annotated (``λr:<<e,t>,<e,t>>.r``); the printer annotates exactly where 
 from __future__ import annotations
 
 import re
+import unicodedata
 
 from lsp_torch.semantics.logic import (
     ET,
@@ -27,11 +28,27 @@ from lsp_torch.semantics.logic import (
     atom_parts,
 )  # fmt: skip
 
-__all__ = ["to_string", "from_string", "NotationError", "default_type"]
+__all__ = ["to_string", "from_string", "NotationError", "default_type", "predicate_name"]
 
 
 class NotationError(ValueError):
     """A logical form that cannot be read; the message gives the position."""
+
+
+#: Words the reader takes for notation when they stand where a name is read.
+_RESERVED = ("exists",)
+
+
+def predicate_name(word: str) -> str:
+    """The predicate name of a word of any script, in one normal form (NFC), that ``from_string`` reads back.
+
+    Only names the reader would take for notation (a leading "λ", as in Greek words, or "exists") or that start
+    with "_" get a "_" in front, so distinct words keep distinct names and ASCII words keep their own.
+    """
+    name = unicodedata.normalize("NFC", word)
+    if name.startswith(("_", "λ")) or name in _RESERVED:
+        return "_" + name
+    return name
 
 
 def default_type(name: str) -> Type:
@@ -73,8 +90,11 @@ def to_string(t: Term) -> str:
     raise TypeError(f"not a term: {t!r}")
 
 
+# A name starts with a letter of any script or "_" and runs on over ASCII word characters and "-" and over any
+# other non-ASCII character but the notation's own (so combining marks, as in Devanagari, stay in the name).
 _TOKEN = re.compile(
-    r"\s*(?:(?P<lam>λ|\\)|(?P<ex>∃|exists\b)|(?P<and>∧|&)|(?P<ident>[A-Za-z_][A-Za-z0-9_\-]*)|(?P<sym><|>|[().,:{}|]))"
+    r"\s*(?:(?P<lam>λ|\\)|(?P<ex>∃|exists\b)|(?P<and>∧|&)"
+    r"|(?P<ident>[^\W\d](?:[\w\-]|[^\x00-\x7f\s∧∃])*)|(?P<sym><|>|[().,:{}|]))"
 )
 
 
