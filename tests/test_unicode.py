@@ -10,9 +10,7 @@ from pathlib import Path
 
 import pytest
 from fastapi.testclient import TestClient
-from hydra import compose, initialize_config_dir
 
-from lsp_torch.config import PROJECT_ROOT
 from lsp_torch.evaluation.oracle import oracle_check
 from lsp_torch.interactive import learner as learner_module
 from lsp_torch.interactive.app import build_interaction, create_app
