@@ -9,7 +9,7 @@ import hydra
 from omegaconf import DictConfig
 
 from lsp_torch.config import register_resolvers, resolve_path
-from lsp_torch.data.corpus import CorpusError
+from lsp_torch.errors import one_line_errors
 from lsp_torch.evaluation.generation import generation_settings
 from lsp_torch.generation.runs import GenerationRequestError, RunGenerator
 
@@ -17,23 +17,28 @@ register_resolvers()
 log = logging.getLogger("generate")
 
 
+def _number(cfg: DictConfig, key: str) -> float:
+    value = cfg[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise GenerationRequestError(f"{key}={value!r}: must be a number")
+    return float(value)
+
+
 @hydra.main(config_path="conf", config_name="generate", version_base="1.3")
 def main(cfg: DictConfig) -> None:
-    try:
+    with one_line_errors():
         runs = RunGenerator(resolve_path(cfg.run_dir), generation_settings(cfg), cfg.solver)
         if cfg.image is not None:
             if cfg.x is None or cfg.y is None:
                 raise GenerationRequestError("image= needs the point: x=X y=Y")
-            desc, seg = runs.describe_image(resolve_path(cfg.image), float(cfg.x), float(cfg.y), int(cfg.fold))
+            x, y = _number(cfg, "x"), _number(cfg, "y")
+            desc, seg = runs.describe_image(resolve_path(cfg.image), x, y, int(_number(cfg, "fold")))
             where = f"segment {seg} of {cfg.image} (fold {cfg.fold})"
         else:
             if cfg.scene is None or cfg.target is None:
                 raise GenerationRequestError("give scene=S target=T, or image=FILE x=X y=Y")
             desc, fold, seg = runs.describe_scene(str(cfg.scene), str(cfg.target))
             where = f"scene {cfg.scene}, {cfg.target} (segment {seg}; model of fold {fold})"
-    except (GenerationRequestError, CorpusError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        sys.exit(2)
     if desc is None:
         print(f"{where}: no description found that the model resolves to this object", file=sys.stderr)
         sys.exit(1)

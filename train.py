@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import sys
-
 import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
@@ -15,15 +13,12 @@ register_resolvers()
 
 @hydra.main(config_path="conf", config_name="train", version_base="1.3")
 def main(cfg: DictConfig) -> float:
-    from lsp_torch.data.corpus import CorpusError
-    from lsp_torch.experiment import METRIC, RunMismatchError, train
+    from lsp_torch.errors import one_line_errors
+    from lsp_torch.experiment import METRIC, train
 
     run_dir = cfg.run_dir or HydraConfig.get().runtime.output_dir
-    try:
+    with one_line_errors():
         return float(train(cfg, run_dir)[METRIC])
-    except (CorpusError, RunMismatchError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        sys.exit(2)
 
 
 if __name__ == "__main__":

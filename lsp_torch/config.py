@@ -8,13 +8,14 @@ from pathlib import Path
 from omegaconf import DictConfig, OmegaConf
 
 from lsp_torch.data.corpus import Corpus, load_corpus
+from lsp_torch.errors import ConfigError
 from lsp_torch.perception.features import FeatureParams
 from lsp_torch.perception.rgbd import DepthParams
 from lsp_torch.perception.scene import Perceiver
 from lsp_torch.perception.segmentation import SegmentationParams
 
 __all__ = ["PROJECT_ROOT", "register_resolvers", "resolve_path", "data_root", "corpus_from_cfg", "gold_lexicon_path",
-           "perceiver_from_cfg", "generator_settings"]
+           "perceiver_from_cfg", "generator_settings", "validate_train_cfg"]
 
 PROJECT_ROOT = Path(__file__).resolve().parents[1]
 
@@ -85,3 +86,53 @@ def perceiver_from_cfg(cfg: DictConfig) -> Perceiver:
     cache = resolve_path(cfg.paths.cache_dir) if cfg.paths.get("cache_dir") else None
     return Perceiver(mode=seg.mode, segmentation=params, features=feats, match_iou=seg.match_iou, cache_dir=cache,
                      depth=depth)  # fmt: skip
+
+
+_ABSENT = object()
+_KIND_NAMES = {int: "an integer", float: "a number", str: "a string"}
+
+
+def _checked(cfg: DictConfig, key: str, kind: type, low: float | None = None, choices: tuple | None = None,
+             strict_low: bool = False) -> None:  # fmt: skip
+    """Raise ``ConfigError`` unless ``cfg``'s ``key`` (when present) is of ``kind``, in range and among ``choices``."""
+    value = OmegaConf.select(cfg, key, default=_ABSENT)
+    if value is _ABSENT:
+        return
+    kinds = (int, float) if kind is float else (kind,)
+    ok = isinstance(value, kinds) and not isinstance(value, bool)
+    if ok and low is not None:
+        ok = value > low if strict_low else value >= low
+    if ok and choices is not None:
+        ok = value in choices
+    if not ok:
+        if choices is not None:
+            want = f"one of {', '.join(map(str, choices))}"
+        else:
+            want = _KIND_NAMES[kind] + ("" if low is None else f" {'>' if strict_low else '>='} {low:g}")
+        raise ConfigError(f"{key}={value!r}: must be {want}")
+
+
+def validate_train_cfg(cfg: DictConfig) -> None:
+    """Refuse values no run can use (``trainer.epochs=-1``, ``folds=1``, ``trainer.lr=abc``) before anything
+    loads; ``folds`` against the corpus's groups is checked when the folds are made."""
+    from lsp_torch.data.folds import SPLITS
+    from lsp_torch.inference.solve import SOLVERS
+
+    _checked(cfg, "seed", int, 0)
+    _checked(cfg, "folds", int, 2)
+    _checked(cfg, "n_jobs", int, 1)
+    _checked(cfg, "split", str, choices=SPLITS)
+    _checked(cfg, "solver.name", str, choices=tuple(sorted(SOLVERS)))
+    for key in ("trainer.epochs", "trainer.batch_size", "trainer.reparse_every", "parser.beam", "model.k_train",
+                "model.k_test"):  # fmt: skip
+        _checked(cfg, key, int, 1)
+    for key in ("trainer.eval_every", "trainer.eval_train_limit"):
+        _checked(cfg, key, int, 0)
+    _checked(cfg, "trainer.lr", float, 0, strict_low=True)
+    _checked(cfg, "trainer.l2", float, 0)
+    _checked(cfg, "trainer.optimizer", str, choices=("sgd", "adagrad", "adam"))
+    subset = cfg.get("fold_subset")
+    if subset is not None:
+        folds = int(cfg.folds)
+        if not all(isinstance(i, int) and 0 <= i < folds for i in subset):
+            raise ConfigError(f"fold_subset={list(subset)}: must list fold indices between 0 and {folds - 1}")

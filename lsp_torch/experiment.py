@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 import random
 from collections.abc import Collection
 from pathlib import Path
@@ -19,9 +20,10 @@ import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
 
-from lsp_torch.config import corpus_from_cfg, perceiver_from_cfg, resolve_path
-from lsp_torch.data.corpus import Corpus
+from lsp_torch.config import corpus_from_cfg, perceiver_from_cfg, resolve_path, validate_train_cfg
+from lsp_torch.data.corpus import Corpus, CorpusError
 from lsp_torch.data.folds import Fold, make_folds
+from lsp_torch.errors import InputError
 from lsp_torch.io import atomic_torch_save, atomic_write_json, atomic_write_text
 from lsp_torch.learning.data import Instance, make_instances
 from lsp_torch.learning.model import LSPModel, ModelSettings
@@ -29,9 +31,10 @@ from lsp_torch.learning.normalizer import FeatureNormalizer
 from lsp_torch.learning.tb_logger import TensorBoardLogger
 from lsp_torch.learning.trainer import Trainer, TrainerSettings, evaluate_instances
 from lsp_torch.perception.scene import PerceivedScene
+from lsp_torch.run_folder import WriterLock, check_fold, clear_fold, record_fold, watch_parent
 from lsp_torch.semantics.lexicon import induce_lexicon
 
-__all__ = ["train", "prepare", "fold_model_path", "load_fold_model", "model_settings", "trainer_settings",
+__all__ = ["train", "check_run", "prepare", "fold_model_path", "load_fold_model", "model_settings", "trainer_settings",
            "METRIC"]  # fmt: skip
 
 log = logging.getLogger(__name__)
@@ -74,7 +77,7 @@ def fold_model_path(run_dir: Path, fold: int) -> Path:
     return run_dir / f"fold{fold}" / MODEL_FILE
 
 
-class RunMismatchError(ValueError):
+class RunMismatchError(InputError):
     """A saved fold model held out other scenes than the fold it is evaluated on (another seed, split or k)."""
 
 
@@ -97,11 +100,14 @@ def load_fold_model(
 
 
 def prepare(cfg: DictConfig) -> tuple[Corpus, dict[str, PerceivedScene], list[Fold]]:
-    """Corpus, perceived scenes (segmentation and features, cached) and folds."""
+    """Corpus, folds, and perceived scenes (segmentation and features, cached); a corpus without a usable
+    description or too few groups for ``folds`` is refused before anything is perceived."""
     corpus = corpus_from_cfg(cfg)
+    if not corpus.examples:
+        raise CorpusError(f"{corpus.root}: no usable description ({len(corpus.skipped)} rows skipped)")
+    folds = make_folds(corpus, cfg.split, int(cfg.folds), int(cfg.seed))
     perceiver = perceiver_from_cfg(cfg)
     perceived = {sid: perceiver(scene) for sid, scene in corpus.scenes.items()}
-    folds = make_folds(corpus, cfg.split, int(cfg.folds), int(cfg.seed))
     return corpus, perceived, folds
 
 
@@ -144,11 +150,12 @@ def train_fold(
     test_set = make_instances(corpus, fold.test, perceived)
     features = {sid: p.features for sid, p in perceived.items()}
     final = fold_dir / MODEL_FILE
-    if final.is_file() and not cfg.trainer.get("retrain", False):
+    if final.is_file():  # reused only after run_folder.check_fold found the same deciding config
         model, blob = load_fold_model(run_dir, fold.index, cfg.solver.name, {i.scene_id for i in test_set})
         history = blob["history"]
         log.info("fold %d: loaded the finished model from %s", fold.index, final)
     else:
+        record_fold(fold_dir, cfg)
         model = _build_model(cfg, corpus, fold, perceived)
         logger = None
         if cfg.logger.enabled:
@@ -180,8 +187,10 @@ def train_fold(
     return model, test_set, result
 
 
-def _fold_job(cfg: DictConfig, index: int, out: Path) -> dict[str, Any]:
-    """One fold in a worker process (perception comes from the cache the parent filled)."""
+def _fold_job(cfg: DictConfig, index: int, out: Path, parent: int) -> dict[str, Any]:
+    """One fold in a worker process (perception comes from the cache the parent filled); it dies with the
+    parent and writes nothing after it is gone."""
+    watch_parent(parent)
     logging.basicConfig(level=logging.INFO, format="[%(asctime)s][%(name)s][%(levelname)s] - %(message)s")
     torch.set_num_threads(1)  # one core per fold process: the tensors are small, and the processes share the CPU
     seed_everything(int(cfg.seed))
@@ -191,17 +200,34 @@ def _fold_job(cfg: DictConfig, index: int, out: Path) -> dict[str, Any]:
 
 def train(cfg: DictConfig, run_dir: str | Path | None = None) -> dict[str, Any]:
     """Cross-validate the configured model; returns held-out metrics (``METRIC`` is the headline)."""
+    validate_train_cfg(cfg)
     seed_everything(int(cfg.seed))
     out = resolve_path(run_dir or cfg.run_dir or ".")
-    out.mkdir(parents=True, exist_ok=True)
+    with WriterLock(out):
+        return _train_locked(cfg, out)
+
+
+def check_run(cfg: DictConfig, run_dir: Path, folds: list[Fold]) -> None:
+    """Before anything is trained or loaded: each fold folder matches ``cfg``, or is cleared with
+    ``trainer.overwrite=true``."""
+    for fold in folds:
+        if cfg.trainer.get("overwrite", False):
+            clear_fold(run_dir, fold.index)
+        else:
+            check_fold(run_dir / f"fold{fold.index}", cfg)
+
+
+def _train_locked(cfg: DictConfig, out: Path) -> dict[str, Any]:
     corpus, perceived, folds = prepare(cfg)
     if cfg.get("fold_subset"):
         folds = [f for f in folds if f.index in set(cfg.fold_subset)]
+    check_run(cfg, out, folds)
     jobs = min(int(cfg.get("n_jobs", 1)), len(folds))
     if jobs > 1:
         from joblib import Parallel, delayed
 
-        per_fold = Parallel(n_jobs=jobs)(delayed(_fold_job)(cfg, fold.index, out) for fold in folds)
+        parent = os.getpid()
+        per_fold = Parallel(n_jobs=jobs)(delayed(_fold_job)(cfg, fold.index, out, parent) for fold in folds)
     else:
         per_fold = [train_fold(cfg, corpus, perceived, fold, out)[2] for fold in folds]
     for result in per_fold:

@@ -8,5 +8,5 @@ eval_every: 1        # held-out and training accuracy every n epochs (0: only at
 eval_train_limit: 100  # training accuracy on the first n training instances (0: all)
 average: false       # keep the running average of the parameters over all steps (averaged subgradient)
 resume: false        # continue an interrupted run from its last checkpoint
-retrain: false       # train again even where a fold's finished model exists
+overwrite: false     # train anew where the run folder already holds a fold (of any config); else it must match
 progress: true

@@ -18,6 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from lsp_torch.errors import InputError
+
 __all__ = ["AnnotatedObject", "Corpus", "CorpusError", "Example", "Scene", "SkippedRow", "Track", "load_corpus"]
 
 log = logging.getLogger(__name__)
@@ -30,7 +32,7 @@ OPTIONAL_COLUMNS = {"cleaned": ("cleaned",), "pattern": ("pattern",), "target": 
                     "track": ("track",), "point_x": ("point_x",), "point_y": ("point_y",)}
 
 
-class CorpusError(ValueError):
+class CorpusError(InputError):
     """A corpus file that cannot be read; the message names the file (and row or field)."""
 
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lsp_torch.data.corpus import Corpus
+from lsp_torch.errors import ConfigError
 
 __all__ = ["Fold", "make_folds", "SPLITS"]
 
@@ -33,11 +34,12 @@ def make_folds(corpus: Corpus, split: str = "scene", k: int = 5, seed: int = 0) 
     elif split == "participant":
         keys = [e.participant for e in corpus.examples]
     else:
-        raise ValueError(f"split must be one of {SPLITS}, got {split!r}")
+        raise ConfigError(f"split={split!r}: must be one of {', '.join(SPLITS)}")
     counts = Counter(keys)
     units = sorted(counts)
     if k < 2 or k > len(units):
-        raise ValueError(f"k={k} folds need 2 <= k <= {len(units)} distinct {split} units")
+        unit = "scene groups" if split == "scene" else "participants"
+        raise ConfigError(f"folds={k}: {corpus.root} has {len(units)} {unit}, so folds must be 2 to {len(units)}")
     rng = np.random.default_rng(seed)
     order = [units[i] for i in rng.permutation(len(units))]
     # Greedy balancing by example count; ties broken by fold index so the result is deterministic.

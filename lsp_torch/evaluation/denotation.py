@@ -21,13 +21,13 @@ from lsp_torch.config import PROJECT_ROOT, data_root, gold_lexicon_path, resolve
 from lsp_torch.evaluation.baselines import PhraseSVM, memorise_accuracy, random_accuracy
 from lsp_torch.evaluation.gold import GoldLexicon
 from lsp_torch.evaluation.probes import ProbePool
-from lsp_torch.experiment import fold_model_path, load_fold_model, prepare, train
+from lsp_torch.experiment import check_run, fold_model_path, load_fold_model, prepare, train
 from lsp_torch.learning.data import Instance, make_instances
 from lsp_torch.learning.normalizer import FeatureNormalizer
 from lsp_torch.learning.trainer import evaluate_instances
 from lsp_torch.semantics.phrases import first_noun_phrase
 
-__all__ = ["denotation_task", "VARIANTS"]
+__all__ = ["denotation_task", "ensure_variants", "VARIANTS"]
 
 log = logging.getLogger(__name__)
 VARIANTS = ("lsp_det", "lsp_det_relational", "lsp_det_soft", "lsp")
@@ -44,6 +44,19 @@ def _variant_cfg(cfg: DictConfig, variant: str) -> DictConfig:
         return compose("train", overrides=overrides)
     with initialize_config_dir(config_dir=str(PROJECT_ROOT / "conf"), version_base="1.3"):
         return compose("train", overrides=overrides)
+
+
+def ensure_variants(cfg: DictConfig, run_dir: Path, variants: list[str], folds: list) -> None:
+    """Every variant's fold models in ``run_dir/<variant>``: trained where missing, and where present checked
+    to come from the config this evaluation asks for (``RunFolderError`` otherwise)."""
+    for v in variants:
+        vdir = Path(run_dir) / v
+        vcfg = _variant_cfg(cfg, v)
+        if all(fold_model_path(vdir, f.index).is_file() for f in folds):
+            check_run(vcfg, vdir, folds)
+        else:
+            log.info("training %s into %s", v, vdir)
+            train(vcfg, vdir)
 
 
 def _first_np(instances: list[Instance]) -> list[Instance]:
@@ -68,11 +81,7 @@ def denotation_task(cfg: DictConfig) -> dict:
     corpus, perceived, folds = prepare(cfg)
     features = {sid: p.features for sid, p in perceived.items()}
     gold = GoldLexicon.load(gold_lexicon_path(cfg))
-    for v in variants:
-        vdir = Path(run_dir) / v
-        if not all(fold_model_path(vdir, f.index).is_file() for f in folds):
-            log.info("training %s into %s", v, vdir)
-            train(_variant_cfg(cfg, v), vdir)
+    ensure_variants(cfg, Path(run_dir), variants, folds)
     t1: dict[str, list[float]] = {v: [] for v in [*variants, "random", "memorise"]}
     t2: dict[str, list[float]] = {v: [] for v in [*variants, "svm", "random"]}
     rel: dict[str, list[tuple[float, int]]] = {v: [] for v in variants}

@@ -23,9 +23,10 @@ from omegaconf import DictConfig, OmegaConf
 
 from lsp_torch.config import gold_lexicon_path, resolve_path
 from lsp_torch.data.corpus import Corpus
+from lsp_torch.errors import ConfigError
 from lsp_torch.evaluation.gold import GoldLexicon
 from lsp_torch.evaluation.judge import Judgement, aggregate, dice, judge
-from lsp_torch.experiment import fold_model_path, load_fold_model, prepare, train
+from lsp_torch.experiment import load_fold_model, prepare
 from lsp_torch.generation.incremental import describe_annotated
 from lsp_torch.generation.search import GenerationSettings, fit_generator
 from lsp_torch.learning.data import make_instances
@@ -92,7 +93,7 @@ def _objects(corpus: Corpus, test: Sequence[int], every_object: bool) -> tuple[l
 
 
 def generation_task(cfg: DictConfig) -> dict[str, Any]:
-    from lsp_torch.evaluation.denotation import _variant_cfg
+    from lsp_torch.evaluation.denotation import ensure_variants
 
     run_dir = resolve_path(cfg.run_dir) if cfg.get("run_dir") else resolve_path(cfg.paths.output_dir) / "denotation"
     variants = list(cfg.task.get("variants", VARIANTS))
@@ -102,13 +103,9 @@ def generation_task(cfg: DictConfig) -> dict[str, Any]:
     patterns = target_patterns(corpus)
     objects = str(cfg.task.get("objects", "targets"))
     if objects not in ("targets", "all"):
-        raise ValueError(f"task.objects must be targets or all, got {objects!r}")
+        raise ConfigError(f"task.objects={objects!r}: must be targets or all")
     every_object = objects == "all"
-    for v in variants:
-        vdir = Path(run_dir) / v
-        if not all(fold_model_path(vdir, f.index).is_file() for f in folds):
-            log.info("training %s into %s", v, vdir)
-            train(_variant_cfg(cfg, v), vdir)
+    ensure_variants(cfg, Path(run_dir), variants, folds)
     rows: dict[str, list[tuple[Judgement, float, float | None]]] = {v: [] for v in [*variants, "incremental", "human"]}
     descriptions: list[dict[str, Any]] = []
     seconds: list[float] = []

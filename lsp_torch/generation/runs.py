@@ -11,6 +11,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from lsp_torch.config import perceiver_from_cfg
 from lsp_torch.data.corpus import CorpusError, Scene
+from lsp_torch.errors import InputError
 from lsp_torch.experiment import MODEL_FILE, load_fold_model, prepare
 from lsp_torch.generation.search import Description, GenerationSettings, Generator, fit_generator
 from lsp_torch.learning.data import make_instances
@@ -20,7 +21,7 @@ from lsp_torch.perception.scene import PerceivedScene
 __all__ = ["RunGenerator", "GenerationRequestError"]
 
 
-class GenerationRequestError(ValueError):
+class GenerationRequestError(InputError):
     """A scene, target, fold or image that the run cannot describe; the message says which."""
 
 

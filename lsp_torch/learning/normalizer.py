@@ -48,7 +48,7 @@ class FeatureNormalizer:
             raise ValueError(
                 f"features of {f.cat.shape[1]} category / {f.rel.shape[-1]} relation dimensions, but the model was "
                 f"fitted on {self.cat_mean.shape[0]} / {self.rel_mean.shape[0]}: it comes from an older feature "
-                "layout; train it again (trainer.retrain=true)"
+                "layout; train it again (trainer.overwrite=true)"
             )
         return (f.cat - self.cat_mean) * self.cat_scale, (f.rel - self.rel_mean) * self.rel_scale
 
