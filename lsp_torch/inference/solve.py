@@ -19,7 +19,7 @@ where a vertex need not be, so simplex (HiGHS) is asked next; only then does the
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import clarabel
 import cvxpy as cp
@@ -30,7 +30,7 @@ from scipy.optimize import Bounds, LinearConstraint, milp
 
 from lsp_torch.inference.ilp import LPStructure, ProblemKind
 
-__all__ = ["Solution", "Solver", "SOLVERS", "make_solver"]
+__all__ = ["Solution", "Solver", "SOLVERS", "make_solver", "canonical"]
 
 INTEGRALITY_TOL = 1e-4
 FEASIBILITY_TOL = 1e-6
@@ -125,49 +125,115 @@ class Solver:
             xr = exact
         return Solution("optimal", float(-(c @ xr)) + const, xr, integral, fallback, time.perf_counter() - t0)
 
+    def canonical(self, s: LPStructure, cat_scores: np.ndarray, rel_scores: np.ndarray, sol: Solution,
+                  gold: np.ndarray | None = None) -> Solution:  # fmt: skip
+        """``sol`` with the canonical root denotation among the optima (``canonical``); a prediction made this
+        way is the same whatever was solved before and whichever back end solved it."""
+        if not sol.feasible or sol.x is None:
+            return sol
+        t0 = time.perf_counter()
+        c = s.objective(cat_scores, rel_scores, gold)
+        x = canonical(s, c, s.rhs_eq(gold), sol.x)
+        if x is sol.x:
+            return replace(sol, seconds=sol.seconds + time.perf_counter() - t0)
+        const = sol.objective + float(c @ sol.x)
+        return replace(sol, objective=float(-(c @ x)) + const, x=x, seconds=sol.seconds + time.perf_counter() - t0)
 
-def _milp(s: LPStructure, c: np.ndarray, b_eq: np.ndarray) -> np.ndarray | None:
-    """The exact ILP by HiGHS's branch and bound, on a model kept per structure (costs and bounds changed)."""
-    h = s.cache.get("milp_model")
+
+def _milp(s: LPStructure, c: np.ndarray, b_eq: np.ndarray, lb: np.ndarray | None = None,
+          ub: np.ndarray | None = None) -> np.ndarray | None:  # fmt: skip
+    """The exact ILP (within bounds ``lb``, ``ub``; the structure's own by default) by HiGHS's branch and
+    bound, on a model kept per structure (costs and bounds changed)."""
+    fresh = "milp_model" not in s.cache
+    h = _cached_highs(s, "milp_model")
+    cols = np.arange(s.num_vars, dtype=np.int32)
+    if fresh:
+        h.changeColsIntegrality(s.num_vars, cols, np.full(s.num_vars, highspy.HighsVarType.kInteger))
+    lb = s.lb.astype(np.float64) if lb is None else lb
+    ub = s.ub.astype(np.float64) if ub is None else ub
+    h.changeColsBounds(s.num_vars, cols, lb, ub)
+    _highs_set(h, s, c, b_eq)
+    status, x = _highs_solve(h)
+    if status == "unknown":
+        x = _milp_scipy(s, c, b_eq, lb, ub)
+    return None if x is None else np.round(x)
+
+
+def canonical(s: LPStructure, c: np.ndarray, b_eq: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Among the optimal 0/1 solutions, one whose root denotation is the lexicographically greatest (with one
+    object: the lowest-index optimal entity), so that a prediction does not depend on which optimum a solver
+    or its warm start happened to reach. Where ``x`` already has an entity it stays; elsewhere an LP bound rules
+    the entity out, and only a real tie costs an exact solve."""
+    best = float(c @ x)
+    tol = 1e-7 * max(1.0, abs(best))
+    lb, ub = s.lb.astype(np.float64).copy(), s.ub.astype(np.float64).copy()
+    for v in s.root_vars:
+        if x[v] > 0.5:
+            lb[v] = 1.0
+            continue
+        lb[v] = 1.0
+        bound = _bounded_lp(s, c, b_eq, lb, ub)
+        if bound is not None and float(c @ bound) <= best + 10 * tol:
+            exact = _branch_and_bound(s, c, b_eq, lb, ub)
+            if exact is not None and float(c @ exact) <= best + tol:
+                x = exact
+                continue
+        lb[v], ub[v] = 0.0, 0.0
+    return x
+
+
+def _bounded_lp(s: LPStructure, c: np.ndarray, b_eq: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray | None:
+    """The LP optimum with these variable bounds (an upper bound on what the ILP can reach there)."""
+    h = _cached_highs(s, "bound_model")
+    _highs_set(h, s, c, b_eq)
+    h.changeColsBounds(s.num_vars, np.arange(s.num_vars, dtype=np.int32), lb, ub)
+    return _highs_solve(h)[1]
+
+
+def _cached_highs(s: LPStructure, name: str) -> highspy.Highs:
+    """A HiGHS model of the structure kept in its cache, with no basis or solution left from earlier solves
+    (so each answer is a function of the problem alone)."""
+    h = s.cache.get(name)
     if h is None:
         h = _highs_model(s)
-        h.changeColsIntegrality(s.num_vars, np.arange(s.num_vars, dtype=np.int32),
-                                np.full(s.num_vars, highspy.HighsVarType.kInteger))  # fmt: skip
-        s.cache["milp_model"] = h
-    x = _highs_run(h, s, c, b_eq)
-    return None if x is None else np.round(x)
+        s.cache[name] = h
+    h.clearSolver()
+    return h
 
 
 BNB_MAX_NODES = 500
 
 
-def _branch_and_bound(s: LPStructure, c: np.ndarray, b_eq: np.ndarray) -> np.ndarray | None:
-    """The exact ILP by depth-first branch and bound over warm-started HiGHS simplex solves.
+def _branch_and_bound(s: LPStructure, c: np.ndarray, b_eq: np.ndarray, lb0: np.ndarray | None = None,
+                      ub0: np.ndarray | None = None) -> np.ndarray | None:  # fmt: skip
+    """The exact ILP (within bounds ``lb0``, ``ub0``; the structure's own by default) by depth-first branch and
+    bound over HiGHS simplex solves, each warm-started from the previous node of the same search.
 
     These ILPs have tens of binaries and an LP bound that is almost always tight, yet HiGHS's MIP solver spends
     about 9 ms of set-up on each, even when it closes at the root; a warm-started simplex re-solve costs ~0.1 ms.
     Beyond ``BNB_MAX_NODES`` nodes the MIP solver answers."""
-    h = s.cache.get("bnb_model")
-    if h is None:
-        h = _highs_model(s)
+    fresh = "bnb_model" not in s.cache
+    h = _cached_highs(s, "bnb_model")
+    if fresh:
         h.setOptionValue("presolve", "off")  # warm starts from the last basis need the model as it is
-        s.cache["bnb_model"] = h
     cols = np.arange(s.num_vars, dtype=np.int32)
     decisions = np.r_[s.cat_vars.ravel(), s.rel_vars[s.rel_vars >= 0]].astype(np.int64)
     _highs_set(h, s, c, b_eq)
     best_x, best_val = None, np.inf
-    stack = [(s.lb.astype(np.float64), s.ub.astype(np.float64))]
+    lb0 = s.lb.astype(np.float64) if lb0 is None else lb0
+    ub0 = s.ub.astype(np.float64) if ub0 is None else ub0
+    stack = [(lb0, ub0)]
     nodes = 0
     try:
         while stack:
             nodes += 1
             if nodes > BNB_MAX_NODES:
-                return _milp(s, c, b_eq)
+                return _milp(s, c, b_eq, lb0, ub0)
             lb, ub = stack.pop()
             h.changeColsBounds(s.num_vars, cols, lb, ub)
             status, x = _highs_solve(h)
             if status == "unknown":
-                return _milp(s, c, b_eq)
+                return _milp(s, c, b_eq, lb0, ub0)
             if x is None:
                 continue
             val = float(c @ x)
@@ -191,14 +257,16 @@ def _branch_and_bound(s: LPStructure, c: np.ndarray, b_eq: np.ndarray) -> np.nda
     return best_x
 
 
-def _milp_scipy(s: LPStructure, c: np.ndarray, b_eq: np.ndarray) -> np.ndarray | None:
+def _milp_scipy(s: LPStructure, c: np.ndarray, b_eq: np.ndarray, lb: np.ndarray | None = None,
+                ub: np.ndarray | None = None) -> np.ndarray | None:  # fmt: skip
     """The same through scipy.optimize.milp (a new model per call): the reference in tests."""
     cons = []
     if s.A_ub.shape[0]:
         cons.append(LinearConstraint(s.A_ub, -np.inf, s.b_ub))
     if s.A_eq.shape[0]:
         cons.append(LinearConstraint(s.A_eq, b_eq, b_eq))
-    res = milp(c, integrality=np.ones(s.num_vars), bounds=Bounds(s.lb, s.ub), constraints=cons)
+    bounds = Bounds(s.lb if lb is None else lb, s.ub if ub is None else ub)
+    res = milp(c, integrality=np.ones(s.num_vars), bounds=bounds, constraints=cons)
     return np.round(res.x) if res.status == 0 and res.x is not None else None
 
 
@@ -389,11 +457,7 @@ class HighsSolver(Solver):
     name = "highs"
 
     def _lp(self, s: LPStructure, c: np.ndarray, b_eq: np.ndarray) -> np.ndarray | None:
-        h = s.cache.get(self.name)
-        if h is None:
-            h = _highs_model(s)
-            s.cache[self.name] = h
-        return _highs_run(h, s, c, b_eq)
+        return _highs_run(_cached_highs(s, self.name), s, c, b_eq)
 
 
 _VERTEX = HighsSolver()

@@ -192,6 +192,9 @@ class LSPModel:
             if best is not None:
                 if relax and stats is not None:
                     stats["relaxed"] = stats.get("relaxed", 0) + 1
+                if kind is ProblemKind.PREDICT:  # ties between optima broken the same way whatever came before
+                    cs, rs = self._slot_scores(best.cat_slots, best.rel_slots, cat_np, rel_np)
+                    best = replace(best, solution=self.solver.canonical(best.structure, cs, rs, best.solution))
                 return best
         return None
 
