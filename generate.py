@@ -27,16 +27,17 @@ def _number(cfg: DictConfig, key: str) -> float:
 @hydra.main(config_path="conf", config_name="generate", version_base="1.3")
 def main(cfg: DictConfig) -> None:
     with one_line_errors():
-        runs = RunGenerator(resolve_path(cfg.run_dir), generation_settings(cfg), cfg.solver)
         if cfg.image is not None:
             if cfg.x is None or cfg.y is None:
                 raise GenerationRequestError("image= needs the point: x=X y=Y")
-            x, y = _number(cfg, "x"), _number(cfg, "y")
-            desc, seg = runs.describe_image(resolve_path(cfg.image), x, y, int(_number(cfg, "fold")))
+            x, y, fold = _number(cfg, "x"), _number(cfg, "y"), int(_number(cfg, "fold"))
+        elif cfg.scene is None or cfg.target is None:
+            raise GenerationRequestError("give scene=S target=T, or image=FILE x=X y=Y")
+        runs = RunGenerator(resolve_path(cfg.run_dir), generation_settings(cfg), cfg.solver)
+        if cfg.image is not None:
+            desc, seg = runs.describe_image(resolve_path(cfg.image), x, y, fold)
             where = f"segment {seg} of {cfg.image} (fold {cfg.fold})"
         else:
-            if cfg.scene is None or cfg.target is None:
-                raise GenerationRequestError("give scene=S target=T, or image=FILE x=X y=Y")
             desc, fold, seg = runs.describe_scene(str(cfg.scene), str(cfg.target))
             where = f"scene {cfg.scene}, {cfg.target} (segment {seg}; model of fold {fold})"
     if desc is None:

@@ -10,7 +10,7 @@ import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-__all__ = ["InputError", "ConfigError", "one_line_errors"]
+__all__ = ["InputError", "ConfigError", "one_line_errors", "first_line"]
 
 
 class InputError(ValueError):
@@ -19,6 +19,12 @@ class InputError(ValueError):
 
 class ConfigError(InputError):
     """A config value out of its range or of the wrong type, found before anything is loaded."""
+
+
+def first_line(e: BaseException, limit: int = 200) -> str:
+    """The first line of an exception's message (its type when it has none), for quoting inside one line."""
+    text = str(e).strip()
+    return text.splitlines()[0][:limit] if text else type(e).__name__
 
 
 @contextmanager

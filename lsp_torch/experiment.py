@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import pickle
 import random
 from collections.abc import Collection
 from pathlib import Path
@@ -23,7 +24,7 @@ from omegaconf import DictConfig, OmegaConf
 from lsp_torch.config import corpus_from_cfg, perceiver_from_cfg, resolve_path, validate_train_cfg
 from lsp_torch.data.corpus import Corpus, CorpusError
 from lsp_torch.data.folds import Fold, make_folds
-from lsp_torch.errors import InputError
+from lsp_torch.errors import InputError, first_line
 from lsp_torch.io import atomic_torch_save, atomic_write_json, atomic_write_text
 from lsp_torch.learning.data import Instance, make_instances
 from lsp_torch.learning.model import LSPModel, ModelSettings
@@ -88,7 +89,13 @@ def load_fold_model(
     trained on any of them is refused: folds depend on the seed, so a run evaluated with another seed would
     otherwise be scored on its own training scenes."""
     path = fold_model_path(run_dir, fold)
-    blob = torch.load(path, weights_only=False)
+    if not path.is_file():
+        raise RunMismatchError(f"{path}: missing; train the run first (python train.py run_dir={run_dir})")
+    try:
+        blob = torch.load(path, weights_only=False)
+        model = LSPModel.from_state_dict(blob["model"], solver)
+    except (RuntimeError, KeyError, ValueError, EOFError, pickle.UnpicklingError) as e:
+        raise RunMismatchError(f"{path}: not a fold model this version can read ({first_line(e)})") from e
     if held_out is not None and (seen := sorted(set(held_out) - set(blob["test_scenes"]))):
         saved = blob.get("config", {})
         raise RunMismatchError(
@@ -96,7 +103,7 @@ def load_fold_model(
             f"evaluate the run with the settings it was trained with (seed={saved.get('seed')}, "
             f"split={saved.get('split')}, folds={saved.get('folds')})"
         )
-    return LSPModel.from_state_dict(blob["model"], solver), blob
+    return model, blob
 
 
 def prepare(cfg: DictConfig) -> tuple[Corpus, dict[str, PerceivedScene], list[Fold]]:

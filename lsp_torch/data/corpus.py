@@ -154,18 +154,34 @@ def _read_json(path: Path, missing: str = "missing") -> Any:
         return json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError as e:
         raise CorpusError(f"{path}: {missing}") from e
+    except UnicodeDecodeError as e:
+        raise CorpusError(f"{path}: not UTF-8 text (byte {e.start}: {e.object[e.start:e.start + 1]!r})") from e
     except json.JSONDecodeError as e:
         raise CorpusError(f"{path}: not valid JSON ({e})") from e
+
+
+def _bbox(value: Any, where: str) -> tuple[int, int, int, int]:
+    """``[x, y, w, h]`` in pixels (w, h of 0 for an object hidden from view)."""
+    if not isinstance(value, (list, tuple)) or len(value) != 4 or not all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) for v in value
+    ):
+        raise CorpusError(f"{where}: bbox must be four numbers [x, y, w, h], got {value!r}")
+    x, y, w, h = (int(round(v)) for v in value)
+    if w < 0 or h < 0:
+        raise CorpusError(f"{where}: bbox {list(value)} has a negative width or height")
+    return x, y, w, h
 
 
 def _read_scenes(root: Path) -> tuple[str, dict[str, Scene]]:
     path = root / "scenes.json"
     data = _read_json(path)
-    if "scenes" not in data or not isinstance(data["scenes"], dict):
-        raise CorpusError(f"{path}: expected a top-level 'scenes' object")
+    if not isinstance(data, dict) or not isinstance(data.get("scenes"), dict):
+        raise CorpusError(f"{path}: expected a JSON object with a 'scenes' object inside")
     scenes = {}
     for sid, s in data["scenes"].items():
         where = f"{path}: scene {sid!r}"
+        if not isinstance(s, dict):
+            raise CorpusError(f"{where}: expected an object, found {type(s).__name__}")
         try:
             objects = tuple(
                 AnnotatedObject(
@@ -173,7 +189,7 @@ def _read_scenes(root: Path) -> tuple[str, dict[str, Scene]]:
                     type=str(o.get("type", "")),
                     color=str(o.get("color", "")),
                     size=str(o.get("size", "")),
-                    bbox=tuple(int(round(v)) for v in o["bbox"]),  # type: ignore[arg-type]
+                    bbox=_bbox(o["bbox"], f"{where}: object {o.get('id')!r}"),
                     extra={k: v for k, v in o.items() if k not in {"id", "type", "color", "size", "bbox"}},
                 )
                 for o in s.get("objects", [])
@@ -197,7 +213,9 @@ def _read_scenes(root: Path) -> tuple[str, dict[str, Scene]]:
                 depth_image=depth if depth.exists() else None,
                 extra={k: v for k, v in s.items() if k not in known},
             )
-        except (KeyError, TypeError, ValueError) as e:
+        except CorpusError:
+            raise
+        except (KeyError, TypeError, ValueError, AttributeError) as e:
             raise CorpusError(f"{where}: bad or missing field ({e!r})") from e
     return str(data.get("corpus", root.name)), scenes
 

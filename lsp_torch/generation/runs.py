@@ -5,18 +5,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import cv2
 import torch
 from omegaconf import DictConfig, OmegaConf
 
 from lsp_torch.config import perceiver_from_cfg
-from lsp_torch.data.corpus import CorpusError, Scene
+from lsp_torch.data.corpus import Scene
 from lsp_torch.errors import InputError
 from lsp_torch.experiment import MODEL_FILE, load_fold_model, prepare
 from lsp_torch.generation.search import Description, GenerationSettings, Generator, fit_generator
 from lsp_torch.learning.data import make_instances
 from lsp_torch.perception.boxes import box_containing
-from lsp_torch.perception.scene import PerceivedScene
+from lsp_torch.perception.scene import PerceivedScene, read_image
 
 __all__ = ["RunGenerator", "GenerationRequestError"]
 
@@ -95,10 +94,7 @@ class RunGenerator:
     def describe_image(self, image: str | Path, x: float, y: float, fold: int = 0) -> tuple[Description | None, int]:
         """The segment at (x, y) of an image outside any corpus, described with one fold's model."""
         path = Path(image)
-        img = cv2.imread(str(path))
-        if img is None:
-            raise CorpusError(f"{path}: not a readable image")
-        h, w = img.shape[:2]
+        h, w = read_image(path).shape[:2]
         scene = Scene(path.stem, path, path, w, h, (x, y), None, "", (), ())
         cfg = self.cfg.copy()
         if cfg.segmentation.mode == "oracle":

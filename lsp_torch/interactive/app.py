@@ -23,8 +23,9 @@ from typing import Any
 import cv2
 import numpy as np
 import torch
-from fastapi import FastAPI, HTTPException
-from fastapi.responses import HTMLResponse, Response
+from fastapi import FastAPI, HTTPException, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import HTMLResponse, JSONResponse, Response
 from omegaconf import DictConfig, OmegaConf
 from pydantic import BaseModel, Field
 
@@ -39,7 +40,7 @@ from lsp_torch.interactive.sources import SceneSource, corpus_source, image_fold
 from lsp_torch.learning.model import LSPModel
 from lsp_torch.learning.normalizer import FeatureNormalizer
 from lsp_torch.perception.features import SceneFeatures
-from lsp_torch.perception.scene import Perceiver
+from lsp_torch.perception.scene import Perceiver, read_image
 
 __all__ = ["Interaction", "build_interaction", "create_app", "NOTHING"]
 
@@ -73,12 +74,13 @@ class RequestError(Exception):
 class Interaction:
     """The scene source, the interaction log and the online learner behind the page."""
 
-    def __init__(self, source: SceneSource, log_: InteractionLog, learner: OnlineLearner, max_text: int = 300,
-                 speak: bool = True) -> None:  # fmt: skip
+    def __init__(self, source: SceneSource, log_: InteractionLog, learner: OnlineLearner, max_text: int,
+                 speak: bool, max_body: int) -> None:  # fmt: skip
         self.source = source
         self.log = log_
         self.learner = learner
         self.max_text = max_text
+        self.max_body = max_body
         self.espeak = shutil.which("espeak-ng") if speak else None
         self._speech: OrderedDict[str, bytes] = OrderedDict()
         self._speech_lock = threading.Lock()
@@ -187,9 +189,28 @@ class Interaction:
         return out
 
 
+def _quote(value: Any, limit: int = 80) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + f"... ({len(text)} characters)"
+
+
 def create_app(interaction: Interaction) -> FastAPI:
     app = FastAPI(title="lsp_torch interactive", docs_url=None, redoc_url=None)
     page = resources.files("lsp_torch.interactive").joinpath("static/index.html").read_text(encoding="utf-8")
+
+    @app.middleware("http")
+    async def cap_body(request: Request, call_next):  # type: ignore[no-untyped-def]
+        size = request.headers.get("content-length")
+        if size is not None and size.isdigit() and int(size) > interaction.max_body:
+            return JSONResponse({"detail": f"request body of {size} bytes; at most {interaction.max_body}"}, 413)
+        return await call_next(request)
+
+    @app.exception_handler(RequestValidationError)
+    async def invalid(request: Request, exc: RequestValidationError) -> JSONResponse:
+        """The validation errors without echoing what was sent beyond a short quote."""
+        errors = [{"loc": list(e.get("loc", ())), "msg": e.get("msg", ""), "input": _quote(e.get("input"))}
+                  for e in exc.errors()[:5]]  # fmt: skip
+        return JSONResponse({"detail": errors}, 422)
 
     def guard(fn, *args):  # type: ignore[no-untyped-def]
         try:
@@ -300,10 +321,9 @@ def build_interaction(cfg: DictConfig) -> Interaction:
         item = Taught(int(r["seq"]), str(r["text"]), key, int(r["segment"]), sizes[key])
         (learner.remember if item.seq <= learner.learned else learner.submit)(item)
     learner.start()
-    return Interaction(source, ilog, learner, int(cfg.max_text), bool(cfg.speak))
+    return Interaction(source, ilog, learner, int(cfg.max_text), bool(cfg.speak), int(cfg.max_body))
 
 
 def scene_png(path: Path) -> bytes:
     """Any image as PNG bytes (the page shows every scene the same way)."""
-    img = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    return cv2.imencode(".png", img)[1].tobytes()
+    return cv2.imencode(".png", read_image(path))[1].tobytes()

@@ -9,10 +9,8 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import cv2
-
 from lsp_torch.data.corpus import Corpus, CorpusError, Scene, Track
-from lsp_torch.perception.scene import PerceivedScene, Perceiver
+from lsp_torch.perception.scene import PerceivedScene, Perceiver, read_image
 
 __all__ = ["SceneSource", "SourceScene", "corpus_source", "image_folder_source", "rgbd_folder_source"]
 
@@ -68,10 +66,7 @@ def corpus_source(corpus: Corpus, perceiver: Perceiver) -> SceneSource:
 
 
 def _image_scene(path: Path, depth: Path | None = None, extra: dict | None = None) -> Scene:
-    img = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    if img is None:
-        raise CorpusError(f"{path}: not a readable image")
-    h, w = img.shape[:2]
+    h, w = read_image(path).shape[:2]
     return Scene(path.stem, path, path, w, h, None, None, path.stem, (), (), depth, extra or {})
 
 

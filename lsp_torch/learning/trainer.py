@@ -11,6 +11,7 @@ the presuppositions in both problems; an instance whose presuppositions no parse
 from __future__ import annotations
 
 import logging
+import pickle
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
@@ -22,6 +23,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from lsp_torch.errors import InputError, first_line
 from lsp_torch.inference.ilp import ProblemKind
 from lsp_torch.io import atomic_torch_save
 from lsp_torch.learning.data import Instance
@@ -146,10 +148,16 @@ class Trainer:
         """Load the last checkpoint, if any; returns whether one was found."""
         if self.checkpoint_dir is None or not (self.checkpoint_dir / CHECKPOINT).is_file():
             return False
-        state = torch.load(self.checkpoint_dir / CHECKPOINT, weights_only=False)
-        self.model.grounding.load_state_dict(state["model"]["grounding"])
-        self.model.parse_scorer.load_state_dict(state["model"]["parse_scorer"])
-        self.optimizer.load_state_dict(state["optimizer"])
+        path = self.checkpoint_dir / CHECKPOINT
+        try:
+            state = torch.load(path, weights_only=False)
+            self.model.grounding.load_state_dict(state["model"]["grounding"])
+            self.model.parse_scorer.load_state_dict(state["model"]["parse_scorer"])
+            self.optimizer.load_state_dict(state["optimizer"])
+        except (RuntimeError, KeyError, ValueError, EOFError, pickle.UnpicklingError) as e:
+            raise InputError(f"{path}: this checkpoint does not fit the model being trained ({first_line(e)}); "
+                             "it comes from another seed, corpus or lexicon, or is damaged: give another run_dir= "
+                             "or set trainer.overwrite=true") from e  # fmt: skip
         if "average" in state:
             self._avg, self._avg_steps = state["average"]["params"], state["average"]["steps"]
         self.history = state["history"]

@@ -79,13 +79,30 @@ class PerceivedScene:
         return self.object_segment.get(object_id)
 
 
-def read_image(path: Path) -> np.ndarray:
-    """An 8-bit BGR image; an error naming the file if it is missing or unreadable."""
+def _truncated(data: bytes) -> bool:
+    """Whether a JPEG or PNG file ends before its end marker (OpenCV decodes such files with a warning)."""
+    if data[:2] == b"\xff\xd8":
+        return not data.rstrip(b"\x00").endswith(b"\xff\xd9")
+    if data[:8] == b"\x89PNG\r\n\x1a\n":
+        return b"IEND" not in data[-12:]
+    return False
+
+
+def read_image(path: Path, size: tuple[int, int] | None = None) -> np.ndarray:
+    """An 8-bit BGR image; an error naming the file if it is missing, unreadable, cut short, or not of the
+    ``size`` (width, height) its annotation gives."""
+    path = Path(path)
     if not path.is_file():
         raise CorpusError(f"{path}: image is missing")
-    img = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    data = path.read_bytes()
+    if _truncated(data):
+        raise CorpusError(f"{path}: image is cut short (no end marker): the file is incomplete")
+    img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR) if data else None
     if img is None:
         raise CorpusError(f"{path}: image cannot be read")
+    if size is not None and (img.shape[1], img.shape[0]) != tuple(size):
+        raise CorpusError(f"{path}: image is {img.shape[1]}x{img.shape[0]} but scenes.json says "
+                          f"{size[0]}x{size[1]}")  # fmt: skip
     return img
 
 
@@ -170,8 +187,11 @@ class Perceiver:
             segments, feats = [_unpack(s) for s in blob["segments"]], blob["features"]
             frame = blob.get("frame")
         else:
-            image = read_image(scene.clean_image)
+            image = read_image(scene.clean_image, (scene.width, scene.height))
             depth = read_depth(scene)
+            if depth is not None and depth[0].shape != image.shape[:2]:
+                raise CorpusError(f"{scene.depth_image}: depth is {depth[0].shape[1]}x{depth[0].shape[0]}, its "
+                                  f"colour image {image.shape[1]}x{image.shape[0]}")  # fmt: skip
             auto = None
             if depth is not None:
                 user = scene.extra.get("user_depth")
