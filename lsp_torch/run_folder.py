@@ -32,6 +32,7 @@ FINGERPRINT_FILE = "fingerprint.json"
 LOCK_FILE = ".writer.lock"
 #: Keys that do not change what a fold learns or reports: where files go, progress, processes, logging.
 NOT_DECIDING = ("run_dir", "n_jobs", "fold_subset", "paths", "logger", "trainer.progress", "trainer.resume",
+                "trainer.retrain",  # the name trainer.overwrite had before run folders were checked
                 "trainer.overwrite", "data.generator.workers", "hparams_search", "experiment")  # fmt: skip
 #: Keys whose values are paths, compared after resolving them (the same corpus seen from another folder).
 PATH_KEYS = ("data.root", "data.gold_lexicon")

@@ -71,7 +71,7 @@ def test_every_description_is_resolved_by_lsp_to_a_denotation_holding_its_object
 
 def test_generation_task_writes_table3(trained, small_corpus, gold_lexicon_path) -> None:  # type: ignore[no-untyped-def]
     run, common = trained
-    overrides = [*[o for o in common if not o.startswith("trainer.")], f"run_dir={run}", "task=generation",
+    overrides = [*common, f"run_dir={run}", "task=generation",
                  f"data.gold_lexicon={gold_lexicon_path}"]  # fmt: skip
     report = generation_task(_compose("evaluate", overrides))
     assert set(report["table3"]) == {"lsp_det", "lsp", "incremental", "human"}

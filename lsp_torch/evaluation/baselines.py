@@ -4,6 +4,11 @@
 - ``memorise``: for a test scene, the segment most often pointed at in that scene during training (random for
   scenes never seen in training). Under ``split=participant`` on GRE3D3 it scores 1.0: that is why the default
   split holds out scene groups.
+- ``no_language``: a classifier that never reads a word. Each segment is described by its category features and
+  the max and min of its relation features to the other segments of its scene (where it stands among them);
+  a logistic regression with balanced classes, trained on the training scenes' pointed-at segments against
+  the others, picks the most likely segment of each test scene for every description of it. It measures how
+  much of a figure a scene prior explains ("the target is the small object on top").
 - ``svm``: one linear SVM per noun-phrase string ("green book", "book"; determiners dropped) on the same
   normalised category features, positives the pointed-at segments and negatives the other segments of the
   training scenes; a test phrase without an SVM falls back to random (Table II).
@@ -15,13 +20,15 @@ from collections import Counter
 from collections.abc import Sequence
 
 import numpy as np
+from sklearn.linear_model import LogisticRegression
+from sklearn.preprocessing import StandardScaler
 from sklearn.svm import LinearSVC
 
 from lsp_torch.learning.data import Instance
 from lsp_torch.learning.normalizer import FeatureNormalizer
 from lsp_torch.perception.features import SceneFeatures
 
-__all__ = ["random_accuracy", "memorise_accuracy", "PhraseSVM"]
+__all__ = ["random_accuracy", "memorise_accuracy", "PhraseSVM", "SceneClassifier"]
 
 
 def _weighted(correct: Sequence[float], instances: Sequence[Instance]) -> float:
@@ -94,3 +101,45 @@ class PhraseSVM:
                 cat, _ = self.normalizer(features[inst.scene_id])
                 scores.append(float(int(np.argmax(model.decision_function(cat.numpy()))) == inst.target))
         return _weighted(scores, test)
+
+
+class SceneClassifier:
+    """The ``no_language`` baseline: which segment of a scene people point at, from the scene alone."""
+
+    def __init__(self, normalizer: FeatureNormalizer, c: float = 1.0, seed: int = 0) -> None:
+        self.normalizer = normalizer
+        self.scaler = StandardScaler()
+        self.model = LogisticRegression(C=c, class_weight="balanced", max_iter=2000, random_state=seed)
+
+    def segment_features(self, f: SceneFeatures) -> np.ndarray:
+        """``[E, D_cat + 2 D_rel]``: each segment's own features and the max and min of its relations."""
+        cat, rel = self.normalizer(f)
+        cat, rel = cat.numpy().astype(np.float64), rel.numpy().astype(np.float64)
+        n = cat.shape[0]
+        if n < 2:
+            return np.concatenate([cat, np.zeros((n, 2 * rel.shape[2]))], axis=1)
+        others = ~np.eye(n, dtype=bool)
+        hi = np.stack([rel[e][others[e]].max(axis=0) for e in range(n)])
+        lo = np.stack([rel[e][others[e]].min(axis=0) for e in range(n)])
+        return np.concatenate([cat, hi, lo], axis=1)
+
+    def fit(self, train: Sequence[Instance], features: dict[str, SceneFeatures]) -> SceneClassifier:
+        xs, ys, ws = [], [], []
+        for inst in train:
+            if inst.gold is None:
+                continue
+            x = self.segment_features(features[inst.scene_id])
+            xs.append(x)
+            ys.append(inst.gold.astype(int))
+            ws.append(np.full(len(x), float(inst.weight)))
+        x, y, w = np.concatenate(xs), np.concatenate(ys), np.concatenate(ws)
+        self.model.fit(self.scaler.fit_transform(x), y, sample_weight=w)
+        return self
+
+    def choose(self, f: SceneFeatures) -> int:
+        """The segment this baseline answers for any description of the scene."""
+        return int(np.argmax(self.model.decision_function(self.scaler.transform(self.segment_features(f)))))
+
+    def accuracy(self, test: Sequence[Instance], features: dict[str, SceneFeatures]) -> float:
+        picks = {sid: self.choose(features[sid]) for sid in {i.scene_id for i in test}}
+        return _weighted([float(i.target is not None and picks[i.scene_id] == i.target) for i in test], test)

@@ -34,11 +34,13 @@ VARIANTS = ("lsp_det", "lsp_det_relational", "lsp_det_soft", "lsp")
 
 
 def _variant_cfg(cfg: DictConfig, variant: str) -> DictConfig:
-    """The training config of one model variant, sharing data, split, segmentation and seed with ``cfg``."""
+    """The training config of one model variant, sharing data, split, segmentation, seed and the trainer's
+    settings with ``cfg`` (``task.train_overrides`` come last)."""
     overrides = [f"model={variant}", f"split={cfg.split}", f"seed={cfg.seed}", f"folds={cfg.folds}",
                  f"segmentation={cfg.segmentation.mode}", f"data={cfg.data.name}", f"data.root={data_root(cfg)}",
                  f"data.gold_lexicon={gold_lexicon_path(cfg)}",
                  f"paths.cache_dir={resolve_path(cfg.paths.cache_dir)}", f"solver={cfg.solver.name}"]  # fmt: skip
+    overrides += [f"trainer.{k}={v}" for k, v in cfg.trainer.items() if k not in ("resume", "overwrite")]
     overrides += list(cfg.task.get("train_overrides", []))
     if GlobalHydra.instance().is_initialized():
         return compose("train", overrides=overrides)
