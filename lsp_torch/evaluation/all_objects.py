@@ -166,10 +166,11 @@ def target_of(corpus: Corpus) -> dict[str, str]:
     return {sid: c.most_common(1)[0][0] for sid, c in counts.items()}
 
 
-def score_rows(rows: Sequence[Templated], correct: Sequence[float], picked_target: Sequence[bool],
+def score_rows(rows: Sequence[Templated], correct: Sequence[float], picked_target: Sequence[float],
                is_target: Sequence[bool], folds: Sequence[int], skipped: int) -> dict[str, Any]:  # fmt: skip
     """Accuracy overall, on targets, non-targets and relational rows, per fold; and ``ignores_language``, the
-    share of non-target rows answered with the scene's target."""
+    share of non-target rows answered with the scene's target (``correct`` and ``picked_target`` may be
+    expected values, for a random pick)."""
 
     def mean(mask: Iterable[bool]) -> float | None:
         vals = [c for c, m in zip(correct, mask, strict=True) if m]

@@ -13,12 +13,15 @@ import logging
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 from omegaconf import DictConfig, OmegaConf
 
 from lsp_torch.config import PROJECT_ROOT, data_root, gold_lexicon_path, resolve_path
-from lsp_torch.evaluation.baselines import PhraseSVM, memorise_accuracy, random_accuracy
+from lsp_torch.data.corpus import Corpus
+from lsp_torch.evaluation.all_objects import SurfaceForms, Templated, describe_all, score_rows, target_of
+from lsp_torch.evaluation.baselines import PhraseSVM, SceneClassifier, memorise_accuracy, random_accuracy
 from lsp_torch.evaluation.gold import GoldLexicon
 from lsp_torch.evaluation.probes import ProbePool
 from lsp_torch.experiment import check_run, fold_model_path, load_fold_model, prepare, train
@@ -26,6 +29,7 @@ from lsp_torch.learning.data import Instance, make_instances
 from lsp_torch.learning.normalizer import FeatureNormalizer
 from lsp_torch.learning.trainer import evaluate_instances
 from lsp_torch.semantics.phrases import first_noun_phrase
+from lsp_torch.semantics.tokens import tokenize_many
 
 __all__ = ["denotation_task", "ensure_variants", "VARIANTS"]
 
@@ -77,47 +81,140 @@ def _table(per_fold: list[float], sizes: list[int]) -> dict[str, Any]:
     }
 
 
+def _templated_instances(rows: list[Templated], perceived: dict) -> list[Instance]:
+    """The templated descriptions as held-out instances: the target is the object's segment."""
+    out = []
+    for row, toks in zip(rows, tokenize_many([r.text for r in rows]), strict=True):
+        p = perceived[row.scene_id]
+        seg = p.segment_of(row.object_id)
+        gold = np.zeros(p.num_segments, dtype=bool)
+        gold[seg] = True
+        out.append(Instance(row.text, toks, row.scene_id, gold, seg, 1, row.relational, ()))
+    return out
+
+
+class _AllObjects:
+    """Rows of the all-objects evaluation, filled fold by fold, with each model's answers."""
+
+    def __init__(self, corpus: Corpus, perceived: dict, gold_lexicon: Path, names: list[str]) -> None:
+        self.corpus, self.perceived = corpus, perceived
+        self.surface = SurfaceForms.from_corpus(corpus, gold_lexicon)
+        self.targets = target_of(corpus)
+        self.rows: list[Templated] = []
+        self.folds: list[int] = []
+        self.correct: dict[str, list[float]] = {n: [] for n in names}
+        self.picked_target: dict[str, list[float]] = {n: [] for n in names}
+        self.answers: dict[str, list[int | None]] = {n: [] for n in names}
+        self.skipped: list[tuple[str, str, str]] = []
+
+    def fold(self, index: int, scenes: set[str]) -> list[Instance]:
+        got = describe_all(self.corpus, scenes, self.surface,
+                           lambda sid, oid: self.perceived[sid].segment_of(oid) is not None)  # fmt: skip
+        self.rows += got.rows
+        self.folds += [index] * len(got.rows)
+        self.skipped += got.skipped
+        return _templated_instances(got.rows, self.perceived)
+
+    def answer(self, name: str, instances: list[Instance], picks: list[int | None]) -> None:
+        """One model's answer (a segment, or None) for each of this fold's instances."""
+        for inst, pick in zip(instances, picks, strict=True):
+            target_seg = self.perceived[inst.scene_id].segment_of(self.targets.get(inst.scene_id, ""))
+            self.correct[name].append(float(pick == inst.target))
+            self.picked_target[name].append(float(pick is not None and pick == target_seg))
+            self.answers[name].append(pick)
+
+    def expect(self, name: str, instances: list[Instance], features: dict) -> None:
+        """A uniform random pick, as its expected accuracy."""
+        for inst in instances:
+            e = features[inst.scene_id].num_segments
+            target_seg = self.perceived[inst.scene_id].segment_of(self.targets.get(inst.scene_id, ""))
+            self.correct[name].append(1.0 / e)
+            self.picked_target[name].append(1.0 / e if target_seg is not None else 0.0)
+            self.answers[name].append(None)
+
+    def report(self, sample: int = 40) -> dict[str, Any]:
+        is_target = [r.object_id == self.targets.get(r.scene_id) for r in self.rows]
+        no_unique = sum(1 for *_, why in self.skipped if why != "no segment")
+        out: dict[str, Any] = {
+            n: score_rows(self.rows, self.correct[n], self.picked_target[n], is_target, self.folds, no_unique)
+            for n in self.correct
+        }
+        out["no_segment"] = sum(1 for *_, why in self.skipped if why == "no segment")
+        out["surface_forms"] = {"values": {f"{a}={v}": w for (a, v), w in self.surface.values.items()},
+                                "relations": self.surface.relations}  # fmt: skip
+        out["rows"] = [{"scene": r.scene_id, "object": r.object_id, "text": r.text, "relational": r.relational,
+                        "target": t, "fold": f, **{n: self.answers[n][i] for n in self.answers}}
+                       for i, (r, t, f) in enumerate(zip(self.rows, is_target, self.folds, strict=True))
+                       if i < sample]  # fmt: skip
+        return out
+
+
+def _picks(result: dict) -> list[int | None]:
+    return [p["predicted"][0] if len(p["predicted"]) == 1 else None for p in result["predictions"]]
+
+
 def denotation_task(cfg: DictConfig) -> dict:
+    """Tables I and II with the baselines and probes, and the all-objects evaluation (``task.tables=false``:
+    the all-objects evaluation alone, as ``task=all_objects``)."""
     run_dir = resolve_path(cfg.run_dir) if cfg.get("run_dir") else resolve_path(cfg.paths.output_dir) / "denotation"
     variants = list(cfg.task.get("variants", VARIANTS))
+    tables = bool(cfg.task.get("tables", True))
     corpus, perceived, folds = prepare(cfg)
     features = {sid: p.features for sid, p in perceived.items()}
     gold = GoldLexicon.load(gold_lexicon_path(cfg))
     ensure_variants(cfg, Path(run_dir), variants, folds)
-    t1: dict[str, list[float]] = {v: [] for v in [*variants, "random", "memorise"]}
-    t2: dict[str, list[float]] = {v: [] for v in [*variants, "svm", "random"]}
+    t1: dict[str, list[float]] = {v: [] for v in [*variants, "no_language", "random", "memorise"]}
+    t2: dict[str, list[float]] = {v: [] for v in [*variants, "svm", "no_language", "random"]}
     rel: dict[str, list[tuple[float, int]]] = {v: [] for v in variants}
+    every = _AllObjects(corpus, perceived, gold_lexicon_path(cfg), [*variants, "no_language", "random"])
     sizes: list[int] = []
     probes = ProbePool()
     for fold in folds:
         test = make_instances(corpus, fold.test, perceived)
         train_set = make_instances(corpus, fold.train, perceived)
         test_np, train_np = _first_np(test), _first_np(train_set)
+        held = sorted({i.scene_id for i in test})
+        templated = every.fold(fold.index, set(held))
         sizes.append(sum(i.weight for i in test))
         for v in variants:
             model, _ = load_fold_model(Path(run_dir) / v, fold.index, cfg.solver.name, {i.scene_id for i in test})
+            every.answer(v, templated, _picks(evaluate_instances(model, templated, features)))
+            if not tables:
+                continue
             full = evaluate_instances(model, test, features)
             t1[v].append(full["accuracy"])
             rel[v].append((full["accuracy_relational"], full["relational_examples"]))
             t2[v].append(evaluate_instances(model, test_np, features)["accuracy"])
             if v == cfg.task.get("probe_model", "lsp_det"):
-                held = sorted({i.scene_id for i in test})
                 probes.add(model, gold, [(corpus.scenes[s], perceived[s]) for s in held])
+        train_scenes = sorted({i.scene_id for i in train_set})
+        normalizer = FeatureNormalizer.fit([features[s] for s in train_scenes])
+        prior = SceneClassifier(normalizer, seed=int(cfg.seed)).fit(train_set, features)
+        every.answer("no_language", templated, [prior.choose(features[i.scene_id]) for i in templated])
+        every.expect("random", templated, features)
+        if not tables:
+            continue
+        t1["no_language"].append(prior.accuracy(test, features))
         t1["random"].append(random_accuracy(test, features))
         t1["memorise"].append(memorise_accuracy(train_set, test, features))
-        train_scenes = sorted({i.scene_id for i in train_set})
-        svm = PhraseSVM(FeatureNormalizer.fit([features[s] for s in train_scenes]), seed=int(cfg.seed))
+        svm = PhraseSVM(normalizer, seed=int(cfg.seed))
         t2["svm"].append(svm.fit(train_np, features).accuracy(test_np, features))
+        t2["no_language"].append(prior.accuracy(test_np, features))
         t2["random"].append(random_accuracy(test_np, features))
-    report = {
-        "table1": {k: _table(v, sizes) for k, v in t1.items()},
-        "table2": {k: _table(v, sizes) for k, v in t2.items()},
-        "relational": {v: sum(a * n for a, n in rs) / max(sum(n for _, n in rs), 1) for v, rs in rel.items()},
+    report: dict[str, Any] = {}
+    if tables:
+        report["table1"] = {k: _table(v, sizes) for k, v in t1.items()}
+        report["table2"] = {k: _table(v, sizes) for k, v in t2.items()}
+        report["relational"] = {v: sum(a * n for a, n in rs) / max(sum(n for _, n in rs), 1) for v, rs in rel.items()}
+        report["over_no_language"] = {v: report["table1"][v]["overall"] - report["table1"]["no_language"]["overall"]
+                                      for v in variants}  # fmt: skip
+    report["all_objects"] = every.report()
+    report.update({
         "split": cfg.split,
         "segmentation": cfg.segmentation.mode,
         "examples": sum(sizes),
-        "probes": probes.report(),
+        "probes": probes.report() if tables else {},
         "run_dir": str(run_dir),
         "config": OmegaConf.to_container(cfg.task, resolve=True),
-    }
+    })  # fmt: skip
     return report

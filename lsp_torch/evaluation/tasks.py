@@ -57,6 +57,7 @@ TASKS: dict[str, Callable[[DictConfig], dict]] = {
     "perception": perception_task,
     "oracle": oracle_task,
     "denotation": denotation_task,
+    "all_objects": denotation_task,  # task.tables=false: the all-objects part of the denotation task
     "generation": generation_task,
 }
 

@@ -1,0 +1,7 @@
+# The all-objects evaluation alone (also part of task=denotation): every annotated object of every held-out
+# scene, described by a template that is unique by the annotation, grounded by the fold model that held it out.
+name: all_objects
+variants: [lsp_det, lsp_det_relational, lsp_det_soft, lsp]
+tables: false
+probe_model: lsp_det
+train_overrides: []  # extra overrides for variants trained on demand
