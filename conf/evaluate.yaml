@@ -1,4 +1,4 @@
-# python evaluate.py task=perception|oracle|denotation|generation [data=synthetic|gre3d3] report_path=F
+# python evaluate.py task=perception|oracle|denotation|all_objects|generation [data=synthetic|gre3d3|stars2] report_path=F
 defaults:
   - _self_
   - paths: default
@@ -14,6 +14,7 @@ defaults:
   - task: perception
 
 seed: 0
+seeds: null        # e.g. [0,1,2]: the task once per seed on <run_dir>/seed<S>, with mean and sd of every figure
 report_path: null  # JSON report; relative paths are taken from where the command was started
 split: scene       # task=denotation: held-out scene groups, or participant
 folds: 5

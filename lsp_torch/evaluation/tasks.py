@@ -7,9 +7,11 @@ from collections.abc import Callable
 from omegaconf import DictConfig, OmegaConf
 
 from lsp_torch.config import corpus_from_cfg, gold_lexicon_path, perceiver_from_cfg
+from lsp_torch.errors import ConfigError
 from lsp_torch.evaluation.gold import GoldLexicon
 from lsp_torch.evaluation.oracle import oracle_check
 from lsp_torch.evaluation.perception_report import perception_report
+from lsp_torch.evaluation.seeds import over_seeds
 
 __all__ = ["TASKS", "run_task"]
 
@@ -63,7 +65,10 @@ TASKS: dict[str, Callable[[DictConfig], dict]] = {
 
 
 def run_task(cfg: DictConfig) -> dict:
+    """The configured task's report; with ``seeds=[...]``, one per seed and their mean and sd."""
     name = cfg.task.name
     if name not in TASKS:
-        raise ValueError(f"unknown task {name!r}; known: {sorted(TASKS)}")
+        raise ConfigError(f"task={name!r}: unknown; known: {', '.join(sorted(TASKS))}")
+    if cfg.get("seeds"):
+        return over_seeds(cfg, TASKS[name])
     return TASKS[name](cfg)

@@ -112,6 +112,8 @@ class OnlineLearner:
         self._thread: threading.Thread | None = None
         self._stopping = threading.Event()
         self.errors: list[str] = []
+        self._count_lock = threading.Lock()
+        self._outstanding = 0
         self._words = {t.text.lower() for toks in tokenize_many(self.texts) for t in toks} if self.texts else set()
 
     # ---------------------------------------------------------------- persistence
@@ -143,6 +145,8 @@ class OnlineLearner:
             self._thread.join(timeout=120)
 
     def submit(self, item: Taught) -> None:
+        with self._count_lock:
+            self._outstanding += 1
         self._queue.put(item)
 
     def remember(self, item: Taught) -> None:
@@ -151,7 +155,9 @@ class OnlineLearner:
 
     @property
     def pending(self) -> int:
-        return self._queue.qsize()
+        """Examples submitted and not yet learned or skipped (the one being learned included)."""
+        with self._count_lock:
+            return self._outstanding
 
     def wait(self, timeout: float = 60.0) -> bool:
         """Block until every submitted example is learned (for tests and benchmarks)."""
@@ -172,6 +178,9 @@ class OnlineLearner:
             except Exception as e:  # a bad example must not stop the learner
                 log.exception("learning example %d failed", item.seq)
                 self.errors.append(f"{item.seq}: {e!r}")
+            finally:
+                with self._count_lock:
+                    self._outstanding -= 1
 
     def _instance(self, item: Taught) -> Instance:
         tokens = tokenize_many([item.text])[0]
