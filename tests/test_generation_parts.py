@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from lsp_torch.evaluation.gold import GoldLexicon
-from lsp_torch.evaluation.judge import aggregate, dice, judge, split_description
+from lsp_torch.evaluation.judge import aggregate, dice, judge, miss, split_description
 from lsp_torch.generation.incremental import describe_annotated, incremental_algorithm, relational_incremental
 from lsp_torch.generation.language_model import END, START, UNK, BigramLM
 from lsp_torch.generation.vocabulary import build_vocabulary
@@ -96,6 +96,13 @@ def test_judge_on_right_and_wrong_descriptions(gre3d3, gold: GoldLexicon) -> Non
     row = aggregate([(right, 1.0, 1.0), (wrong_rel, 1.0, 0.0)])
     assert row["relations"] == 0.5 and row["unique"] == 0.5 and row["dice"] == 0.5
     assert row["adjectives"] == pytest.approx(5 / 5)
+    # the relation counts only with a landmark its words are true of: o1 rests on a blue cube
+    wrong_landmark = judge("the small green ball on top of the red cube", scene, "o1", gold)
+    assert wrong_landmark.relational and not wrong_landmark.relation_correct and not wrong_landmark.unique
+    assert judge("the green ball on top of the ball", scene, "o1", gold).relation_correct is False
+    # no description, or no segment to describe: wrong on every count
+    row = aggregate([(right, 1.0, 1.0), (miss(), 1.0, 0.0)])
+    assert (row["adjectives"], row["nouns"], row["relations"], row["unique"]) == (0.75, 2 / 3, 0.5, 0.5)
 
 
 def test_dice() -> None:

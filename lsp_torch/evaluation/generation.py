@@ -25,7 +25,7 @@ from lsp_torch.config import gold_lexicon_path, resolve_path
 from lsp_torch.data.corpus import Corpus
 from lsp_torch.errors import ConfigError
 from lsp_torch.evaluation.gold import GoldLexicon
-from lsp_torch.evaluation.judge import Judgement, aggregate, dice, judge
+from lsp_torch.evaluation.judge import Judgement, aggregate, dice, judge, miss
 from lsp_torch.experiment import load_fold_model, prepare
 from lsp_torch.generation.incremental import describe_annotated
 from lsp_torch.generation.search import GenerationSettings, fit_generator
@@ -123,17 +123,18 @@ def generation_task(cfg: DictConfig) -> dict[str, Any]:
         for v in variants:
             model, _ = load_fold_model(Path(run_dir) / v, fold.index, cfg.solver.name, held_out)
             gen = fit_generator(model, train_tokens, settings)
-            for sid, obj, weight in todo:
+            for sid, obj, weight in todo:  # the targets people and the Incremental Algorithm are judged on
                 scene, p = corpus.scenes[sid], perceived[sid]
                 seg = p.segment_of(obj)
-                if seg is None:
-                    continue
-                t0 = time.perf_counter()
-                d = gen.describe(p.features, seg)
-                seconds.append(time.perf_counter() - t0)
+                d = None
+                if seg is not None:
+                    t0 = time.perf_counter()
+                    d = gen.describe(p.features, seg)
+                    seconds.append(time.perf_counter() - t0)
                 text = d.text if d is not None else ""
-                j = judge(text, scene, obj, gold)
-                rows[v].append((j, weight, _dice(j, patterns.get((sid, obj)))))
+                j = judge(text, scene, obj, gold) if text else miss()
+                dice_ = _dice(j, patterns.get((sid, obj)))
+                rows[v].append((j, weight, (dice_ and 0.0) if not text else dice_))  # a miss shares nothing
                 descriptions.append({"scene": sid, "target": obj, "model": v, "fold": fold.index, "text": text,
                                      "examples": weight, "lsp_unique": bool(d and d.unique),
                                      "judged": _verdict(j)})  # fmt: skip

@@ -11,7 +11,11 @@ Rules (the same for generated and human descriptions):
   or ``location`` (locations read as the lexicon's ``derived`` rules say). A part with no noun counts one wrong
   noun ("the one on top of the cube"). Other words are ignored.
 - The landmark is the object, other than the target, that makes the most of the landmark part true (the relation
-  first, then nouns, then adjectives): the judge reads the description charitably, as a listener would.
+  with all of the landmark words first, then the relation, then nouns, then adjectives): the judge reads the
+  description charitably, as a listener would. The relation is correct only when it holds between the target
+  and an object of which every landmark word is true ("the red cube on top of the ball" is wrong where the cube
+  rests on a blue cube, even though it rests on something).
+- No description (a model that found none) or a target without a segment is a ``miss``: wrong on every count.
 - ``unique``: the objects that satisfy the target words, and the relation to some object satisfying the
   landmark words, are exactly the target.
 - ``attributes`` are the description's attribute set in the corpus's ``pattern`` vocabulary (``tg_type``,
@@ -29,7 +33,7 @@ import torch
 from lsp_torch.data.corpus import Scene
 from lsp_torch.evaluation.gold import GoldLexicon, gold_category, gold_relation
 
-__all__ = ["Judgement", "judge", "aggregate", "dice", "split_description"]
+__all__ = ["Judgement", "judge", "miss", "aggregate", "dice", "split_description"]
 
 PATTERN_CODES = {"type": "type", "color": "col", "size": "size", "location": "loc"}
 
@@ -49,6 +53,11 @@ class Judgement:
     @property
     def nouns_relation_correct(self) -> bool:
         return self.relational and self.relation_correct and self.nouns_correct == self.nouns
+
+
+def miss() -> Judgement:
+    """A description that is wrong on every count of Table III (none given, or no segment to describe)."""
+    return Judgement(adjectives=1, nouns=1, relational=True)
 
 
 def _words(text: str) -> list[str]:
@@ -117,16 +126,17 @@ def judge(text: str, scene: Scene, target: str, gold: GoldLexicon) -> Judgement:
         j.relational = True
         j.attributes |= {"rel"} | {f"lm_{PATTERN_CODES[attr]}" for attr, _ in lmm}
         r = gold_relation(scene, rel)
+        named = _holds(scene, lmm)  # the objects every landmark word is true of
         best = None
         for lm in range(len(scene.objects)):
             if lm == t:
                 continue
             ln, ln_ok, la, la_ok = _score_part(scene, lmm, lm)
-            key = (bool(r[t, lm]), ln_ok, la_ok)
+            key = (bool(r[t, lm] and named[lm]), bool(r[t, lm]), ln_ok, la_ok)
             if best is None or key > best[0]:
                 best = (key, lm, ln, ln_ok, la, la_ok)
         if best is not None:
-            (ok, _, _), lm, ln, ln_ok, la, la_ok = best
+            (ok, _, _, _), lm, ln, ln_ok, la, la_ok = best
             j.relation_correct = ok
             j.landmark = scene.objects[lm].id
             j.nouns += ln
