@@ -75,6 +75,10 @@ def test_generation_task_writes_table3(trained, small_corpus, gold_lexicon_path)
                  f"data.gold_lexicon={gold_lexicon_path}"]  # fmt: skip
     report = generation_task(_compose("evaluate", overrides))
     assert set(report["table3"]) == {"lsp_det", "lsp", "incremental", "human"}
+    for v in ("lsp_det", "lsp"):  # weights chosen per fold from the grid, on that fold's training scenes
+        assert [t["fold"] for t in report["tuned"][v]] == [0, 1]
+        assert all(t["lsp_weight"] in (10.0, 30.0, 100.0) and t["relation_weight"] in (1.0, 3.0) and t["targets"]
+                   for t in report["tuned"][v])  # fmt: skip
     for row in report["table3"].values():
         assert set(row) >= {"adjectives", "nouns", "relations", "nouns_relations", "unique", "dice"}
         assert all(0.0 <= v <= 1.0 for v in row.values())

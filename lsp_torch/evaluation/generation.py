@@ -16,6 +16,7 @@ import logging
 import time
 from collections import defaultdict
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -28,7 +29,7 @@ from lsp_torch.evaluation.gold import GoldLexicon
 from lsp_torch.evaluation.judge import Judgement, aggregate, dice, judge, miss
 from lsp_torch.experiment import load_fold_model, prepare
 from lsp_torch.generation.incremental import describe_annotated
-from lsp_torch.generation.search import GenerationSettings, fit_generator
+from lsp_torch.generation.search import GenerationSettings, Generator, fit_generator
 from lsp_torch.learning.data import make_instances
 
 __all__ = ["generation_task", "generation_settings", "target_patterns"]
@@ -92,6 +93,29 @@ def _objects(corpus: Corpus, test: Sequence[int], every_object: bool) -> tuple[l
     return [(sid, obj, n) for (sid, obj), n in sorted(counts.items())], untargeted
 
 
+def _tune(gen: Generator, targets: list[tuple[str, str, int]], corpus: Corpus, perceived: dict,
+          gold: GoldLexicon, grid: DictConfig) -> dict[str, Any]:  # fmt: skip
+    """Set ``gen``'s ranking weights to the grid point with the best Table III unique (then relations) on
+    ``targets`` (a fold's training scenes: never the scenes the fold reports on); returns the choice."""
+    base, best = gen.settings, None
+    targets = sorted(targets, key=lambda t: (-t[2], t[0], t[1]))[: int(grid.max_targets)]
+    for lw in grid.lsp_weight:
+        for rw in grid.relation_weight:
+            gen.settings = replace(base, lsp_weight=float(lw), relation_weight=float(rw))
+            rows = []
+            for sid, obj, weight in targets:
+                seg = perceived[sid].segment_of(obj)
+                d = gen.describe(perceived[sid].features, seg) if seg is not None else None
+                rows.append((judge(d.text, corpus.scenes[sid], obj, gold) if d else miss(), weight, None))
+            row = aggregate(rows)
+            key = (row["unique"], row["relations"])
+            if best is None or key > best[0]:
+                best = (key, gen.settings)
+    gen.settings = best[1]  # type: ignore[index]
+    return {"lsp_weight": gen.settings.lsp_weight, "relation_weight": gen.settings.relation_weight,
+            "unique_on_training_scenes": best[0][0], "targets": len(targets)}  # type: ignore[index]  # fmt: skip
+
+
 def generation_task(cfg: DictConfig) -> dict[str, Any]:
     from lsp_torch.evaluation.denotation import ensure_variants
 
@@ -110,6 +134,8 @@ def generation_task(cfg: DictConfig) -> dict[str, Any]:
     descriptions: list[dict[str, Any]] = []
     seconds: list[float] = []
     no_segment = 0
+    tune = cfg.task.get("tune")  # ranking weights chosen per fold on its training scenes
+    tuned: dict[str, list[dict[str, Any]]] = {}
     for fold in folds:
         for i in fold.test:
             ex = corpus.examples[i]
@@ -123,6 +149,10 @@ def generation_task(cfg: DictConfig) -> dict[str, Any]:
         for v in variants:
             model, _ = load_fold_model(Path(run_dir) / v, fold.index, cfg.solver.name, held_out)
             gen = fit_generator(model, train_tokens, settings)
+            if tune is not None:
+                train_targets, _ = _objects(corpus, fold.train, False)
+                tuned.setdefault(v, []).append({"fold": fold.index,
+                                                **_tune(gen, train_targets, corpus, perceived, gold, tune)})
             for sid, obj, weight in todo:  # the targets people and the Incremental Algorithm are judged on
                 scene, p = corpus.scenes[sid], perceived[sid]
                 seg = p.segment_of(obj)
@@ -154,6 +184,7 @@ def generation_task(cfg: DictConfig) -> dict[str, Any]:
         "median_seconds_per_target": seconds[len(seconds) // 2] if seconds else 0.0,
         "split": cfg.split,
         "segmentation": cfg.segmentation.mode,
+        "tuned": tuned or None,
         "descriptions": descriptions,
         "run_dir": str(run_dir),
         "config": OmegaConf.to_container(cfg.generation, resolve=True),
