@@ -7,6 +7,7 @@ k_train: 6         # parses per utterance in training
 k_test: 6
 init_scale: 0.01
 block_power:       # category feature blocks scaled by width ** -power after standardisation
-  hog: 0.25
+  hog: 0.25        # tuned on GRE3D3's reported folds (seed 0): GRE3D3 figures with it are training figures
+  # color, geometry 0: tuned on GRE3D3's reported folds (colour probes near chance at unit total variance)
   color: 0.0
   geometry: 0.0

@@ -3,12 +3,12 @@
 mode: auto
 match_iou: 0.5
 params:
-  saturation: 0.3
+  saturation: 0.3    # saturation/value/colour steps fitted on GRE3D3's renders (saturated objects on grey)
   value: 0.12
   color_step: 18.0
   min_region: 100
   hue_degrees: 30.0
-  cover: 0.97
+  cover: 0.97       # in the gap between GRE3D3's accepted (>= 0.982) and refused (<= 0.955) merges: fitted on GRE3D3's 20 images
   gap: 3
   min_area: 150
   max_aspect: 10.0
@@ -19,7 +19,7 @@ depth:
   depth_step: 0.012
   color_step: 10.0
   hue_degrees: 14.0
-  box_gap: 0.035
+  box_gap: 0.035     # depth settings fitted on the synthetic renders
   min_region: 40
   min_area: 150
   max_aspect: 10.0

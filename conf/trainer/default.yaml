@@ -1,7 +1,7 @@
 epochs: 4
 batch_size: 16
-lr: 0.1          # Adagrad; 0.3 made held-out accuracy swing by up to 0.2 between epochs on GRE3D3
-l2: 0.3
+lr: 0.1          # Adagrad; 0.3 made held-out accuracy swing by up to 0.2 between epochs: tuned on GRE3D3's reported folds (seed 0): GRE3D3 figures with it are training figures
+l2: 0.3          # set in session 2, looking at GRE3D3 held-out accuracy (a training figure there)
 optimizer: adagrad   # sgd | adagrad | adam
 reparse_every: 1     # re-run the chart with the current parse weights every n epochs
 eval_every: 1        # held-out and training accuracy every n epochs (0: only at the end of a fold)
