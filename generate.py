@@ -11,7 +11,8 @@ from omegaconf import DictConfig
 from lsp_torch.config import register_resolvers, resolve_path
 from lsp_torch.errors import one_line_errors
 from lsp_torch.evaluation.generation import generation_settings
-from lsp_torch.generation.runs import GenerationRequestError, RunGenerator
+from lsp_torch.generation.runs import RunGenerator
+from lsp_torch.runs import RunRequestError
 
 register_resolvers()
 log = logging.getLogger("generate")
@@ -20,7 +21,7 @@ log = logging.getLogger("generate")
 def _number(cfg: DictConfig, key: str) -> float:
     value = cfg[key]
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise GenerationRequestError(f"{key}={value!r}: must be a number")
+        raise RunRequestError(f"{key}={value!r}: must be a number")
     return float(value)
 
 
@@ -29,10 +30,10 @@ def main(cfg: DictConfig) -> None:
     with one_line_errors():
         if cfg.image is not None:
             if cfg.x is None or cfg.y is None:
-                raise GenerationRequestError("image= needs the point: x=X y=Y")
+                raise RunRequestError("image= needs the point: x=X y=Y")
             x, y, fold = _number(cfg, "x"), _number(cfg, "y"), int(_number(cfg, "fold"))
         elif cfg.scene is None or cfg.target is None:
-            raise GenerationRequestError("give scene=S target=T, or image=FILE x=X y=Y")
+            raise RunRequestError("give scene=S target=T, or image=FILE x=X y=Y")
         runs = RunGenerator(resolve_path(cfg.run_dir), generation_settings(cfg), cfg.solver)
         if cfg.image is not None:
             desc, seg = runs.describe_image(resolve_path(cfg.image), x, y, fold)

@@ -30,7 +30,7 @@ from scipy.optimize import Bounds, LinearConstraint, milp
 
 from lsp_torch.inference.ilp import LPStructure, ProblemKind
 
-__all__ = ["Solution", "Solver", "SOLVERS", "make_solver", "canonical"]
+__all__ = ["Solution", "Solver", "SOLVERS", "make_solver", "canonical", "with_referent"]
 
 INTEGRALITY_TOL = 1e-4
 FEASIBILITY_TOL = 1e-6
@@ -180,6 +180,13 @@ def canonical(s: LPStructure, c: np.ndarray, b_eq: np.ndarray, x: np.ndarray) ->
                 continue
         lb[v], ub[v] = 0.0, 0.0
     return x
+
+
+def with_referent(s: LPStructure, c: np.ndarray, b_eq: np.ndarray, entity: int) -> np.ndarray | None:
+    """The exact optimum among the 0/1 solutions whose root holds ``entity`` (None when none is feasible)."""
+    lb, ub = s.lb.astype(np.float64).copy(), s.ub.astype(np.float64).copy()
+    lb[s.root_vars[entity]] = 1.0
+    return _branch_and_bound(s, c, b_eq, lb, ub)
 
 
 def _bounded_lp(s: LPStructure, c: np.ndarray, b_eq: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray | None:

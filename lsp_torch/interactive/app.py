@@ -35,6 +35,7 @@ from lsp_torch.data.folds import make_folds
 from lsp_torch.data.interactions import InteractionLog, load_interactions
 from lsp_torch.evaluation.generation import generation_settings
 from lsp_torch.experiment import fold_model_path, model_settings
+from lsp_torch.grounding import GroundingError
 from lsp_torch.interactive.learner import OnlineLearner, OnlineSettings, Taught, empty_model
 from lsp_torch.interactive.sources import SceneSource, corpus_source, image_folder_source, rgbd_folder_source
 from lsp_torch.learning.model import LSPModel
@@ -52,6 +53,11 @@ CHECKPOINT = "model.pt"
 class TrainRequest(BaseModel):
     scene: int
     segment: int
+    text: str = Field(max_length=10_000)
+
+
+class FindRequest(BaseModel):
+    scene: int
     text: str = Field(max_length=10_000)
 
 
@@ -75,12 +81,13 @@ class Interaction:
     """The scene source, the interaction log and the online learner behind the page."""
 
     def __init__(self, source: SceneSource, log_: InteractionLog, learner: OnlineLearner, max_text: int,
-                 speak: bool, max_body: int) -> None:  # fmt: skip
+                 speak: bool, max_body: int, find_margin: float) -> None:  # fmt: skip
         self.source = source
         self.log = log_
         self.learner = learner
         self.max_text = max_text
         self.max_body = max_body
+        self.find_margin = find_margin
         self.espeak = shutil.which("espeak-ng") if speak else None
         self._speech: OrderedDict[str, bytes] = OrderedDict()
         self._speech_lock = threading.Lock()
@@ -126,6 +133,24 @@ class Interaction:
             return {"reply": "Discarded: I will not train on this one.", "discarded": True, "seq": record["seq"]}
         self.learner.submit(Taught(record["seq"], text, s.key, req.segment, s.perceived.num_segments))
         return {"reply": f"Training my model on the text, “{text}”", "discarded": False, "seq": record["seq"]}
+
+    def find(self, req: FindRequest) -> dict[str, Any]:
+        """The object a description refers to, under the live model; when unsure, the question to ask (the
+        person's answer comes back as an ordinary training example)."""
+        s = self._scene(req.scene)
+        text = " ".join(req.text.split())
+        if len(text) > self.max_text:
+            raise RequestError(413, f"description of {len(text)} characters; at most {self.max_text}")
+        try:
+            got = self.learner.ground(s.key, text, self.find_margin)
+        except GroundingError as e:
+            raise RequestError(400, str(e)) from None
+        out = got.as_dict()
+        if got.ambiguous:
+            out["reply"] = got.question
+        elif got.segment is not None:
+            out["reply"] = f"I think you mean this one (segment {got.segment})."
+        return out
 
     def describe(self, req: SegmentRequest) -> dict[str, Any]:
         s = self._scene(req.scene)
@@ -234,6 +259,10 @@ def create_app(interaction: Interaction) -> FastAPI:
     def train(req: TrainRequest) -> dict:
         return guard(interaction.train, req)
 
+    @app.post("/api/find")
+    def find(req: FindRequest) -> dict:
+        return guard(interaction.find, req)
+
     @app.post("/api/describe")
     def describe(req: SegmentRequest) -> dict:
         return guard(interaction.describe, req)
@@ -321,7 +350,8 @@ def build_interaction(cfg: DictConfig) -> Interaction:
         item = Taught(int(r["seq"]), str(r["text"]), key, int(r["segment"]), sizes[key])
         (learner.remember if item.seq <= learner.learned else learner.submit)(item)
     learner.start()
-    return Interaction(source, ilog, learner, int(cfg.max_text), bool(cfg.speak), int(cfg.max_body))
+    return Interaction(source, ilog, learner, int(cfg.max_text), bool(cfg.speak), int(cfg.max_body),
+                       float(cfg.find_margin))
 
 
 def scene_png(path: Path) -> bytes:

@@ -22,6 +22,7 @@ import numpy as np
 import torch
 
 from lsp_torch.generation.search import Description, GenerationSettings, Generator, fit_generator
+from lsp_torch.grounding import Grounding, ground
 from lsp_torch.io import atomic_torch_save
 from lsp_torch.learning.data import Instance
 from lsp_torch.learning.model import LSPModel, ModelSettings
@@ -258,6 +259,11 @@ class OnlineLearner:
                 tokens = tokenize_many(self.texts)
                 self._generator = (self.version, fit_generator(self.model, tokens, self.generation))
             return self._generator[1].describe(self.features(scene), segment)
+
+    def ground(self, scene: str, text: str, margin: float) -> Grounding:
+        """The current model's reading of ``text`` on a scene (``grounding.ground``)."""
+        with self.lock:
+            return ground(self.model, self.features(scene), text, margin)
 
     def predict(self, scene: str, text: str) -> list[int]:
         """The segments an utterance refers to under the current model."""

@@ -13,7 +13,7 @@ import numpy as np
 import torch
 
 from lsp_torch.inference.ilp import LPStructure, ProblemKind, build_structure, structure_key
-from lsp_torch.inference.solve import Solution, Solver, make_solver
+from lsp_torch.inference.solve import Solution, Solver, make_solver, with_referent
 from lsp_torch.learning.modules import Grounding, ParseScorer
 from lsp_torch.learning.normalizer import FeatureNormalizer
 from lsp_torch.perception.features import SceneFeatures
@@ -197,6 +197,34 @@ class LSPModel:
                     best = replace(best, solution=self.solver.canonical(best.structure, cs, rs, best.solution))
                 return best
         return None
+
+    @torch.no_grad()
+    def referent_totals(self, tokens: tuple[Token, ...], features: SceneFeatures) -> tuple[np.ndarray, bool]:
+        """``[E]``: for each segment, the best total (parse score plus knowledge base, as ``decide`` compares them)
+        of any parse whose one referent is that segment (-inf where none can be), and whether presuppositions had
+        to be dropped for any to be possible. The gap between the two best is the prediction's margin."""
+        cands = self.candidates(tokens, self.settings.k_test)
+        E = features.num_segments
+        if not cands or E == 0:
+            return np.full(E, -np.inf), False
+        cat_np, rel_np = self.numpy_scores(features)
+        pscores = self.parse_scorer([c.parse.features for c in cands]).numpy()
+        for relax in (False, True):
+            totals = np.full(E, -np.inf)
+            for cand, pscore in zip(cands, pscores, strict=True):
+                if relax and not cand.graph.marked:
+                    continue
+                graph = strip_marks(cand.graph) if relax else cand.graph
+                s, cats, rels = self.structure(graph, E, ProblemKind.PREDICT, True)
+                cs, rs = self._slot_scores(cats, rels, cat_np, rel_np)
+                c, b_eq = s.objective(cs, rs, None), s.rhs_eq(None)
+                for e in range(E):
+                    x = with_referent(s, c, b_eq, e)
+                    if x is not None:
+                        totals[e] = max(totals[e], float(pscore) - float(c @ x) - _free_value(cs, rs))
+            if np.isfinite(totals).any():
+                return totals, relax
+        return totals, True
 
     def score_decision(
         self, d: Decision, parse_score: torch.Tensor, cat: torch.Tensor, rel: torch.Tensor

@@ -6,13 +6,13 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-import cv2
 import numpy as np
 import torch
 from torch.utils.tensorboard import SummaryWriter
 
 from lsp_torch.learning.data import Instance
 from lsp_torch.learning.model import LSPModel
+from lsp_torch.perception.draw import draw_boxes
 from lsp_torch.perception.scene import PerceivedScene, read_image
 
 __all__ = ["TensorBoardLogger", "SCALARS", "draw_denotation"]
@@ -35,18 +35,8 @@ def draw_denotation(
     image_bgr: np.ndarray, scene: PerceivedScene, predicted: Sequence[int], target: int | None
 ) -> np.ndarray:
     """The scene with every segment's box, the target's in blue and the predicted denotation in green (RGB)."""
-    img = image_bgr.copy()
-    for i, seg in enumerate(scene.segments):
-        x, y, w, h = seg.box
-        colour = (160, 160, 160)
-        thick = 1
-        if i == target:
-            colour, thick = (255, 80, 0), 2
-        if i in predicted:
-            colour, thick = (0, 200, 0), 3
-        cv2.rectangle(img, (x, y), (x + w - 1, y + h - 1), colour, thick)
-        cv2.putText(img, str(i), (x + 3, y + 14), cv2.FONT_HERSHEY_SIMPLEX, 0.45, colour, 1, cv2.LINE_AA)
-    return img[:, :, ::-1].copy()
+    marked = [] if target is None else [target]
+    return draw_boxes(image_bgr, [s.box for s in scene.segments], list(predicted), marked)[:, :, ::-1].copy()
 
 
 class TensorBoardLogger:
