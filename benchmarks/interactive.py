@@ -1,12 +1,13 @@
-"""The interactive server under load: reply times, and 100 concurrent training posts (issue 6).
+"""The interactive server under load: reply times (training, description, find), and 100 concurrent posts.
 
     python benchmarks/interactive.py --out outputs/bench_interactive.json
 
 Starts ``python interact.py`` on the synthetic corpus (40 scenes) from an empty model, sends 60 training
 posts (the corpus' first 60 utterances, each on its target's segment) one after another while the learner
 works through them (median reply time), then 30 description requests (median; how many got a description, and
-the first ten), then 100 training posts from 100 threads at once, and counts what the log holds and whether
-any record is there twice. The targets of the issue (300 ms, 1 s) are the baselines of the ratios.
+the first ten), then the next 60 utterances as find requests (median grounding time, and on the scenes with the
+most segments; requests with no known word are answered at once and not counted), then 100 training posts from 100 threads at once, and counts what the log holds and whether
+any record is there twice. The targets (300 ms, 1 s, 200 ms) are the baselines of the ratios.
 """
 
 from __future__ import annotations
@@ -89,6 +90,16 @@ def main() -> None:
                 describe_ms.append((time.perf_counter() - t0) * 1000)
                 r.raise_for_status()
                 described.append(r.json()["text"])
+            find_ms, find_segments = [], []
+            for ex in corpus.examples[60:120]:  # held back from teaching: descriptions to find
+                i = order[ex.scene_id]
+                t0 = time.perf_counter()
+                r = client.post(f"{url}/api/find", json={"scene": i, "text": ex.text})
+                if r.status_code == 400:  # no word the model knows yet: answered at once, not a grounding
+                    continue
+                find_ms.append((time.perf_counter() - t0) * 1000)
+                find_segments.append(len(infos[i]["segments"]))
+                r.raise_for_status()
             before = len((Path(tmp) / "log" / "interactions.jsonl").read_text().splitlines())
 
             def post(k: int) -> int:
@@ -113,6 +124,13 @@ def main() -> None:
         "descriptions": described[:10],
         "train_reply_ratio_to_300ms": statistics.median(train_ms) / 300.0,
         "describe_ratio_to_1s": statistics.median(describe_ms) / 1000.0,
+        "ground_ms_median": statistics.median(find_ms),
+        "ground_ms_max": max(find_ms),
+        "ground_requests": len(find_ms),
+        "ground_ms_median_largest_scenes": statistics.median(
+            [t for t, n in zip(find_ms, find_segments, strict=True) if n == max(find_segments)]),
+        "ground_largest_scene_segments": max(find_segments),
+        "ground_ratio_to_200ms": statistics.median(find_ms) / 200.0,
         "concurrent_posts": 100,
         "concurrent_ok": codes.count(200),
         "logged": len(new),

@@ -1,5 +1,6 @@
 """End to end in headless Chromium (Debian's chromium and chromedriver, driven by Selenium): the page of
-``python interact.py`` in both modes, and a ``kill -9`` of the server during an update.
+``python interact.py`` in its three modes (training, generation, find with its clarification question), and a
+``kill -9`` of the server during an update.
 
 ``LSP_SCREENSHOTS=1`` also writes the screenshots of the README (docs/images/interactive_*.png).
 """
@@ -157,6 +158,47 @@ def test_generation_mode_click_and_read_the_description(server, browser) -> None
     expected = httpx.post(f"{url}/api/describe", json={"scene": 0, "segment": 1}).json()
     assert expected["text"] and text == expected["text"]  # a description, not the "I do not know" answer
     _shot(browser, "generation")
+
+
+def test_find_mode_lights_the_referent_asks_which_one_and_learns_the_answer(browser, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    from selenium.webdriver.common.by import By
+
+    port = _free_port()
+    proc = start_server(tmp_path, port, "find_margin=1000")  # every other candidate counts as close: it asks
+    url = f"http://127.0.0.1:{port}"
+    try:
+        for index in range(3):
+            info = httpx.get(f"{url}/api/scenes/{index}").json()
+            for k in range(len(info["segments"])):
+                obj = _object_of(tmp_path, info, k)
+                r = httpx.post(f"{url}/api/train", json={"scene": index, "segment": k,
+                                                          "text": f"the {obj['color']} {obj['type']}"})  # fmt: skip
+                assert r.status_code == 200
+        _wait(lambda: httpx.get(f"{url}/api/status").json()["pending"] == 0, timeout=300, what="learning")
+        browser.get(url)
+        _wait(lambda: browser.find_element(By.TAG_NAME, "body").get_attribute("data-ready") == "0", what="scene 0")
+        browser.find_element(By.ID, "mode-find").click()
+        info = httpx.get(f"{url}/api/scenes/0").json()
+        obj = _object_of(tmp_path, info, 1)
+        text = f"the {obj['color']} {obj['type']}"
+        browser.find_element(By.ID, "find-text").send_keys(text)
+        browser.find_element(By.ID, "find").click()
+        body = browser.find_element(By.TAG_NAME, "body")
+        _wait(lambda: body.get_attribute("data-found") is not None, what="the answer")
+        expected = httpx.post(f"{url}/api/find", json={"scene": 0, "text": text}).json()
+        assert body.get_attribute("data-found") == str(expected["segment"]) and expected["ambiguous"]
+        assert browser.find_element(By.ID, "reply").text == expected["reply"] and "which one" in expected["reply"]
+        assert "λx" in browser.find_element(By.ID, "reading").text
+        _shot(browser, "find")
+        other = next(k for k in expected["near"] if k != expected["segment"])
+        _click_segment(browser, info, other)  # the person points at the one meant
+        _wait(lambda: body.get_attribute("data-clarified"), what="the answer to be sent")
+        assert browser.find_element(By.ID, "reply").text.startswith("Thank you: that one. Training my model")
+        records = [json.loads(x) for x in (tmp_path / "log" / "interactions.jsonl").read_text().splitlines()]
+        assert (records[-1]["text"], records[-1]["segment"]) == (text, other)
+    finally:
+        proc.kill()
+        proc.wait()
 
 
 def _object_of(tmp: Path, info: dict, k: int) -> dict:
