@@ -19,5 +19,5 @@ def test_walkthrough_notebook_runs(shared, tmp_path) -> None:  # type: ignore[no
     outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])]
     assert not [o for o in outputs if o.get("output_type") == "error"]
     text = "".join(o.get("text", "") for o in outputs if o.get("output_type") == "stream")
-    assert "held-out accuracy after one epoch" in text and "λx." in text
+    assert "held-out accuracy after one epoch" in text and "λx." in text and "referent:" in text
     assert any("image/png" in o.get("data", {}) for o in outputs)
