@@ -8,7 +8,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-$(shell cksum pyproject.toml | cut -d' ' -f1)
 OUT ?= outputs
 
-.PHONY: setup browser run run-gre3d3 interact tables bench test test-fast lint clean
+.PHONY: setup browser run run-gre3d3 interact tables tables-stars2 tables-synthetic bench test test-fast lint clean
 
 $(STAMP): pyproject.toml
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "need $(PYTHON) (Python 3.11: the CPU torch wheel is for 3.11)"; exit 1; }
@@ -38,10 +38,20 @@ run-gre3d3: setup
 interact: setup
 	$(PY) interact.py $(if $(RUN),run_dir=$(RUN))
 
-# Tables I, II and III (trains the four model variants on first use; about 15 minutes on 2 cores)
+# Tables I, II and III, no_language and all-objects on GRE3D3 over seeds 0-2 (trains the four variants per seed
+# on first use: about 45 minutes on 2 cores); tables-stars2 and tables-synthetic the same for the other corpora
 tables: setup
-	$(PY) evaluate.py task=denotation data=gre3d3 run_dir=$(OUT)/denotation report_path=$(OUT)/denotation.json
-	$(PY) evaluate.py task=generation data=gre3d3 run_dir=$(OUT)/denotation report_path=$(OUT)/generation.json
+	$(PY) evaluate.py task=denotation data=gre3d3 'seeds=[0,1,2]' run_dir=$(OUT)/gre3d3 report_path=$(OUT)/gre3d3/denotation_seeds.json
+	$(PY) evaluate.py task=generation data=gre3d3 'seeds=[0,1,2]' run_dir=$(OUT)/gre3d3 report_path=$(OUT)/gre3d3/generation_seeds.json
+
+tables-stars2: setup
+	$(PY) evaluate.py task=oracle data=stars2 report_path=$(OUT)/stars2/oracle.json
+	$(PY) evaluate.py task=denotation data=stars2 'seeds=[0,1,2]' run_dir=$(OUT)/stars2 report_path=$(OUT)/stars2/denotation_seeds.json
+	$(PY) evaluate.py task=generation data=stars2 'seeds=[0,1,2]' run_dir=$(OUT)/stars2 report_path=$(OUT)/stars2/generation_seeds.json
+
+tables-synthetic: setup
+	$(PY) evaluate.py task=denotation 'seeds=[0,1,2]' run_dir=$(OUT)/synthetic report_path=$(OUT)/synthetic/denotation_seeds.json
+	$(PY) evaluate.py task=generation 'seeds=[0,1,2]' run_dir=$(OUT)/synthetic report_path=$(OUT)/synthetic/generation_seeds.json
 
 bench: setup
 	$(PY) benchmarks/synthetic.py --out $(OUT)/bench_synthetic.json
@@ -67,7 +77,7 @@ test-fast: setup
 	$(PY) -m pytest -m "not slow"
 
 lint: setup
-	$(PY) -m ruff check lsp_torch tests benchmarks train.py evaluate.py generate.py interact.py
+	$(PY) -m ruff check lsp_torch tests benchmarks train.py evaluate.py generate.py ground.py interact.py
 
 clean:
 	rm -rf $(VENV) .cache outputs
