@@ -150,7 +150,7 @@ def ground(model: LSPModel, features: SceneFeatures, text: str, margin: float = 
     out.segment = int(chosen[0]) if len(chosen) == 1 else None
     out.box = tuple(boxes[out.segment]) if out.segment is not None and boxes else None  # type: ignore[assignment]
     out.parse, out.relaxed = str(d.candidate.parse.term), d.relaxed
-    totals, _ = model.referent_totals(tokens, features)
+    totals, _ = model.referent_totals(tokens, features, margin)
     out.totals = [float(t) if np.isfinite(t) else None for t in totals]
     finite = np.sort(totals[np.isfinite(totals)])[::-1]
     out.margin = float(finite[0] - finite[1]) if len(finite) >= 2 else None

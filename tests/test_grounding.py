@@ -19,6 +19,7 @@ from lsp_torch.errors import InputError
 from lsp_torch.experiment import train
 from lsp_torch.grounding import Grounder, GroundingError
 from lsp_torch.interactive.app import build_interaction, create_app
+from lsp_torch.semantics.tokens import tokenize
 from tests.test_interactive import interact_cfg
 
 DATA = ["data=synthetic", "data.generator.scenes=6"]
@@ -78,6 +79,17 @@ def test_a_grounding_explains_itself(run: Path) -> None:
         assert got.box == tuple(grounder.runs.perceived[sid].segments[got.segment].box)
     assert got.near == [e for e, t in enumerate(got.totals) if t is not None and t >= max(finite) - 1.0]
     assert all(p.demand for p in got.phrases) and got.summary().startswith("text: ")
+    # pruned parses change nothing that matters: the best two totals and the band below the best are exact
+    model, feats = grounder.runs.model(0), grounder.runs.perceived[sid].features
+    for text in train_texts[:8]:
+        full, _ = model.referent_totals(tokenize(text), feats)
+        pruned, _ = model.referent_totals(tokenize(text), feats, within=1.0)
+        if not np.isfinite(full).any():
+            continue
+        top = np.sort(full[np.isfinite(full)])[::-1][:2]
+        assert np.sort(pruned[np.isfinite(pruned)])[::-1][:2] == pytest.approx(top), text
+        band = lambda t: [e for e in range(len(t)) if np.isfinite(t[e]) and t[e] >= np.max(t) - 1.0]  # noqa: E731
+        assert band(pruned) == band(full), text
 
 
 def test_bad_requests_are_one_line_errors(run: Path) -> None:

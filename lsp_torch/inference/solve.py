@@ -30,7 +30,7 @@ from scipy.optimize import Bounds, LinearConstraint, milp
 
 from lsp_torch.inference.ilp import LPStructure, ProblemKind
 
-__all__ = ["Solution", "Solver", "SOLVERS", "make_solver", "canonical", "with_referent"]
+__all__ = ["Solution", "Solver", "SOLVERS", "make_solver", "canonical", "with_referent", "bounded_lp"]
 
 INTEGRALITY_TOL = 1e-4
 FEASIBILITY_TOL = 1e-6
@@ -172,7 +172,7 @@ def canonical(s: LPStructure, c: np.ndarray, b_eq: np.ndarray, x: np.ndarray) ->
             lb[v] = 1.0
             continue
         lb[v] = 1.0
-        bound = _bounded_lp(s, c, b_eq, lb, ub)
+        bound = bounded_lp(s, c, b_eq, lb, ub)
         if bound is not None and float(c @ bound) <= best + 10 * tol:
             exact = _branch_and_bound(s, c, b_eq, lb, ub)
             if exact is not None and float(c @ exact) <= best + tol:
@@ -189,8 +189,12 @@ def with_referent(s: LPStructure, c: np.ndarray, b_eq: np.ndarray, entity: int) 
     return _branch_and_bound(s, c, b_eq, lb, ub)
 
 
-def _bounded_lp(s: LPStructure, c: np.ndarray, b_eq: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray | None:
-    """The LP optimum with these variable bounds (an upper bound on what the ILP can reach there)."""
+def bounded_lp(s: LPStructure, c: np.ndarray, b_eq: np.ndarray, lb: np.ndarray | None = None,
+               ub: np.ndarray | None = None) -> np.ndarray | None:  # fmt: skip
+    """The LP optimum with these variable bounds (the structure's own by default): a bound on what the ILP can
+    reach there."""
+    lb = s.lb.astype(np.float64) if lb is None else lb
+    ub = s.ub.astype(np.float64) if ub is None else ub
     h = _cached_highs(s, "bound_model")
     _highs_set(h, s, c, b_eq)
     h.changeColsBounds(s.num_vars, np.arange(s.num_vars, dtype=np.int32), lb, ub)

@@ -13,7 +13,7 @@ import numpy as np
 import torch
 
 from lsp_torch.inference.ilp import LPStructure, ProblemKind, build_structure, structure_key
-from lsp_torch.inference.solve import Solution, Solver, make_solver, with_referent
+from lsp_torch.inference.solve import Solution, Solver, bounded_lp, make_solver, with_referent
 from lsp_torch.learning.modules import Grounding, ParseScorer
 from lsp_torch.learning.normalizer import FeatureNormalizer
 from lsp_torch.perception.features import SceneFeatures
@@ -199,10 +199,13 @@ class LSPModel:
         return None
 
     @torch.no_grad()
-    def referent_totals(self, tokens: tuple[Token, ...], features: SceneFeatures) -> tuple[np.ndarray, bool]:
+    def referent_totals(self, tokens: tuple[Token, ...], features: SceneFeatures,
+                        within: float = float("inf")) -> tuple[np.ndarray, bool]:  # fmt: skip
         """``[E]``: for each segment, the best total (parse score plus knowledge base, as ``decide`` compares them)
         of any parse whose one referent is that segment (-inf where none can be), and whether presuppositions had
-        to be dropped for any to be possible. The gap between the two best is the prediction's margin."""
+        to be dropped for any to be possible. Exact for the best two segments and for every segment within
+        ``within`` of the best; where a parse's LP bound shows it cannot reach those, it is not solved, so other
+        segments' totals may be lower than their best."""
         cands = self.candidates(tokens, self.settings.k_test)
         E = features.num_segments
         if not cands or E == 0:
@@ -210,7 +213,7 @@ class LSPModel:
         cat_np, rel_np = self.numpy_scores(features)
         pscores = self.parse_scorer([c.parse.features for c in cands]).numpy()
         for relax in (False, True):
-            totals = np.full(E, -np.inf)
+            problems = []
             for cand, pscore in zip(cands, pscores, strict=True):
                 if relax and not cand.graph.marked:
                     continue
@@ -218,13 +221,33 @@ class LSPModel:
                 s, cats, rels = self.structure(graph, E, ProblemKind.PREDICT, True)
                 cs, rs = self._slot_scores(cats, rels, cat_np, rel_np)
                 c, b_eq = s.objective(cs, rs, None), s.rhs_eq(None)
+                offset = float(pscore) - _free_value(cs, rs)
+                lp = bounded_lp(s, c, b_eq)
+                if lp is not None:
+                    problems.append((offset - float(c @ lp), offset, s, c, b_eq))
+            totals = np.full(E, -np.inf)
+            for bound, offset, s, c, b_eq in sorted(problems, key=lambda p: -p[0]):
+                if bound <= self._reach(totals, within):
+                    break  # no later parse can change the best two or enter the band
                 for e in range(E):
+                    lb = s.lb.astype(np.float64).copy()
+                    lb[s.root_vars[e]] = 1.0
+                    x = bounded_lp(s, c, b_eq, lb)
+                    if x is None or offset - float(c @ x) <= max(totals[e], self._reach(totals, within)):
+                        continue
                     x = with_referent(s, c, b_eq, e)
                     if x is not None:
-                        totals[e] = max(totals[e], float(pscore) - float(c @ x) - _free_value(cs, rs))
+                        totals[e] = max(totals[e], offset - float(c @ x))
             if np.isfinite(totals).any():
                 return totals, relax
         return totals, True
+
+    @staticmethod
+    def _reach(totals: np.ndarray, within: float) -> float:
+        """The total a parse must exceed to matter: the second best, and the band below the best."""
+        top = np.sort(totals)[::-1]
+        second = top[1] if len(top) > 1 else -np.inf
+        return float(min(second, top[0] - within)) if np.isfinite(top[0]) else -np.inf
 
     def score_decision(
         self, d: Decision, parse_score: torch.Tensor, cat: torch.Tensor, rel: torch.Tensor
