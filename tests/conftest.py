@@ -61,3 +61,26 @@ def small_corpus(tmp_path_factory, gre3d3_root) -> Path:
     csv.writer(buf, lineterminator="\r").writerows(out)
     (root / "descriptions.csv").write_bytes(buf.getvalue().encode("latin-1"))
     return root
+
+
+def interact_cfg(tmp: Path, *extra: str):  # type: ignore[no-untyped-def]
+    """The interact config on six synthetic scenes (unless ``extra`` names other data)."""
+    from hydra import compose, initialize_config_dir
+
+    data = [] if any(e.startswith("data=") for e in extra) else ["data=synthetic", "data.generator.scenes=6"]
+    with initialize_config_dir(config_dir=str(PROJECT_ROOT / "conf"), version_base="1.3"):
+        return compose("interact", overrides=[*data, f"paths.cache_dir={tmp / 'cache'}", f"log_dir={tmp / 'log'}",
+                                              "speak=false", *extra])  # fmt: skip
+
+
+@pytest.fixture()
+def client(tmp_path: Path):  # type: ignore[no-untyped-def]
+    """The page's API in process (six synthetic scenes, an empty model) and the interaction behind it."""
+    from fastapi.testclient import TestClient
+
+    from lsp_torch.interactive.app import build_interaction, create_app
+
+    interaction = build_interaction(interact_cfg(tmp_path))
+    with TestClient(create_app(interaction)) as c:
+        yield c, interaction
+    interaction.learner.stop()

@@ -13,18 +13,15 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-from fastapi.testclient import TestClient
 from hydra import compose, initialize_config_dir
 
 from lsp_torch.config import PROJECT_ROOT
 from lsp_torch.data import load_corpus
 from lsp_torch.errors import ConfigError, InputError
 from lsp_torch.experiment import prepare, train
-from lsp_torch.interactive.app import build_interaction, create_app
 from lsp_torch.perception.scene import Perceiver
 from lsp_torch.run_folder import RunFolderError
 from tests.test_corpus import _write_corpus
-from tests.test_interactive import interact_cfg
 
 CONF = str(PROJECT_ROOT / "conf")
 
@@ -178,12 +175,6 @@ def test_commands_exit_2_with_one_line(tmp_path: Path, small_corpus: Path) -> No
         assert len(lines) == 1 and lines[0].startswith("error: ") and message in lines[0], (args, run.stderr)
 
 
-@pytest.fixture()
-def client(tmp_path: Path):  # type: ignore[no-untyped-def]
-    interaction = build_interaction(interact_cfg(tmp_path))
-    with TestClient(create_app(interaction)) as c:
-        yield c, interaction
-    interaction.learner.stop()
 
 
 def test_the_server_refuses_large_bodies_and_quotes_little(client) -> None:  # type: ignore[no-untyped-def]

@@ -20,7 +20,7 @@ from lsp_torch.experiment import train
 from lsp_torch.grounding import Grounder, GroundingError
 from lsp_torch.interactive.app import build_interaction, create_app
 from lsp_torch.semantics.tokens import tokenize
-from tests.test_interactive import interact_cfg
+from tests.conftest import interact_cfg
 
 DATA = ["data=synthetic", "data.generator.scenes=6"]
 

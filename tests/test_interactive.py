@@ -16,24 +16,9 @@ from hydra import compose, initialize_config_dir
 from lsp_torch.config import PROJECT_ROOT, corpus_from_cfg
 from lsp_torch.data.interactions import LOG_FILE, InteractionLog, load_interactions
 from lsp_torch.interactive.app import build_interaction, create_app
+from tests.conftest import interact_cfg
 
 CONF = str(PROJECT_ROOT / "conf")
-
-
-def interact_cfg(tmp: Path, *extra: str):  # type: ignore[no-untyped-def]
-    """The interact config on six synthetic scenes (unless ``extra`` names other data)."""
-    data = [] if any(e.startswith("data=") for e in extra) else ["data=synthetic", "data.generator.scenes=6"]
-    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
-        return compose("interact", overrides=[*data, f"paths.cache_dir={tmp / 'cache'}", f"log_dir={tmp / 'log'}",
-                                              "speak=false", *extra])  # fmt: skip
-
-
-@pytest.fixture()
-def client(tmp_path: Path):  # type: ignore[no-untyped-def]
-    interaction = build_interaction(interact_cfg(tmp_path))
-    with TestClient(create_app(interaction)) as c:
-        yield c, interaction
-    interaction.learner.stop()
 
 
 def _lines(path: Path) -> list[dict]:

@@ -140,14 +140,7 @@ def test_generation_mode_click_and_read_the_description(server, browser) -> None
     from selenium.webdriver.common.by import By
 
     url, tmp = server
-    for index in range(6):  # teach plain descriptions first, through the API
-        info = httpx.get(f"{url}/api/scenes/{index}").json()
-        for k in range(len(info["segments"])):
-            obj = _object_of(tmp, info, k)
-            r = httpx.post(f"{url}/api/train", json={"scene": index, "segment": k,
-                                                      "text": f"the {obj['color']} {obj['type']}"})  # fmt: skip
-            assert r.status_code == 200
-    _wait(lambda: httpx.get(f"{url}/api/status").json()["pending"] == 0, timeout=300, what="learning")
+    _teach(url, tmp, 6)  # plain descriptions first, through the API
     browser.get(url)
     _wait(lambda: browser.find_element(By.TAG_NAME, "body").get_attribute("data-ready") == "0", what="scene 0")
     browser.find_element(By.ID, "mode-generate").click()
@@ -167,14 +160,7 @@ def test_find_mode_lights_the_referent_asks_which_one_and_learns_the_answer(brow
     proc = start_server(tmp_path, port, "find_margin=1000")  # every other candidate counts as close: it asks
     url = f"http://127.0.0.1:{port}"
     try:
-        for index in range(3):
-            info = httpx.get(f"{url}/api/scenes/{index}").json()
-            for k in range(len(info["segments"])):
-                obj = _object_of(tmp_path, info, k)
-                r = httpx.post(f"{url}/api/train", json={"scene": index, "segment": k,
-                                                          "text": f"the {obj['color']} {obj['type']}"})  # fmt: skip
-                assert r.status_code == 200
-        _wait(lambda: httpx.get(f"{url}/api/status").json()["pending"] == 0, timeout=300, what="learning")
+        _teach(url, tmp_path, 3)
         browser.get(url)
         _wait(lambda: browser.find_element(By.TAG_NAME, "body").get_attribute("data-ready") == "0", what="scene 0")
         browser.find_element(By.ID, "mode-find").click()
@@ -199,6 +185,18 @@ def test_find_mode_lights_the_referent_asks_which_one_and_learns_the_answer(brow
     finally:
         proc.kill()
         proc.wait()
+
+
+def _teach(url: str, tmp: Path, scenes: int) -> None:
+    """Through the API, "the <colour> <type>" of every segment of the first scenes; wait until it is learned."""
+    for index in range(scenes):
+        info = httpx.get(f"{url}/api/scenes/{index}").json()
+        for k in range(len(info["segments"])):
+            obj = _object_of(tmp, info, k)
+            r = httpx.post(f"{url}/api/train", json={"scene": index, "segment": k,
+                                                      "text": f"the {obj['color']} {obj['type']}"})  # fmt: skip
+            assert r.status_code == 200
+    _wait(lambda: httpx.get(f"{url}/api/status").json()["pending"] == 0, timeout=300, what="learning")
 
 
 def _object_of(tmp: Path, info: dict, k: int) -> dict:

@@ -9,15 +9,12 @@ import os
 from pathlib import Path
 
 import pytest
-from fastapi.testclient import TestClient
 
 from lsp_torch.evaluation.oracle import oracle_check
 from lsp_torch.interactive import learner as learner_module
-from lsp_torch.interactive.app import build_interaction, create_app
 from lsp_torch.semantics.lexicon import Lexicon, induce_lexicon
 from lsp_torch.semantics.logic import E, Lam, Pred, Var
 from lsp_torch.semantics.notation import from_string, predicate_name, to_string
-from tests.test_interactive import interact_cfg
 
 WORDS = ["café", "grün", "naïve", "größer", "esfera-vermelha", "立方体", "λευκός", "गेंद", "exists", "_x", "ball"]
 
@@ -67,12 +64,6 @@ def test_oracle_reads_a_latin1_corpus_with_non_ascii_words(tmp_path: Path, gre3d
     assert result.parse_coverage > 0.9 and result.accuracy > 0.5
 
 
-@pytest.fixture()
-def client(tmp_path: Path):  # type: ignore[no-untyped-def]
-    interaction = build_interaction(interact_cfg(tmp_path))
-    with TestClient(create_app(interaction)) as c:
-        yield c, interaction
-    interaction.learner.stop()
 
 
 def test_online_learner_learns_non_ascii_words(client) -> None:  # type: ignore[no-untyped-def]
