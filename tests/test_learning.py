@@ -145,3 +145,20 @@ def test_model_state_round_trip():
     a = evaluate_instances(model, instances, scenes)["predictions"]
     b = evaluate_instances(back, instances, scenes)["predictions"]
     assert a == b
+
+
+def test_normalisation_of_one_segment_scenes_is_finite():
+    """Scenes where segmentation found one object (no pairs) must not turn the features into NaN."""
+    import warnings
+
+    from lsp_torch.learning.normalizer import FeatureNormalizer
+    from lsp_torch.perception.features import SceneFeatures
+
+    def one() -> SceneFeatures:
+        return SceneFeatures(torch.randn(1, 5), torch.zeros(1, 1, 3), torch.zeros(1, 4), (10, 10))
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # torch warns before it returns NaN
+        norm = FeatureNormalizer.fit([one(), one(), one()])
+        cat, rel = norm(one())
+    assert torch.isfinite(cat).all() and torch.isfinite(rel).all() and not rel.any()

@@ -38,6 +38,9 @@ class FeatureNormalizer:
             scale[block] /= (block.stop - block.start) ** float(powers.get(name, 0.5))
         live = cat.std(0) > eps  # constant dimensions carry nothing
         scale = torch.where(live, scale, torch.zeros_like(scale))
+        if rel.shape[0] < 2:  # scenes of one segment: no pairs to scale by, so relation features carry nothing
+            width = scenes[0].rel.shape[2]
+            return cls(cat_mean, scale, torch.zeros(width), torch.zeros(width))
         rel_mean, rel_std = rel.mean(0), rel.std(0).clamp_min(eps)
         rel_scale = torch.where(rel.std(0) > eps, 1.0 / rel_std, torch.zeros_like(rel_std))
         return cls(cat_mean, scale, rel_mean, rel_scale)
