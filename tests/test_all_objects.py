@@ -142,3 +142,12 @@ def test_answering_the_scene_target_scores_the_target_share(gold_lexicon_path: P
         assert report["overall"] == pytest.approx(1 / len(every.rows)) and report["ignores_language"] == 0.0
     assert report["n"] == 4 and report["skipped"] == 1
 
+
+
+def test_the_baseline_answers_where_every_pointed_segment_is_alone() -> None:
+    """Scenes of one segment (a segmenter that found only the pointed-at object) give one class to learn from."""
+    rng = np.random.default_rng(0)
+    features = {f"s{i}": _features(rng, 1) for i in range(4)}
+    train = _instances(rng, ["s0", "s1", "s2"], 1)
+    prior = SceneClassifier(FeatureNormalizer.fit([features[s] for s in ("s0", "s1", "s2")])).fit(train, features)
+    assert prior.choose(features["s3"]) == 0 and prior.accuracy(_instances(rng, ["s3"], 1), features) == 1.0

@@ -133,11 +133,16 @@ class SceneClassifier:
             ys.append(inst.gold.astype(int))
             ws.append(np.full(len(x), float(inst.weight)))
         x, y, w = np.concatenate(xs), np.concatenate(ys), np.concatenate(ws)
+        if len(set(y.tolist())) < 2:  # every pointed-at segment alone in its scene: nothing to tell apart
+            self.model = None  # type: ignore[assignment]
+            return self
         self.model.fit(self.scaler.fit_transform(x), y, sample_weight=w)
         return self
 
     def choose(self, f: SceneFeatures) -> int:
         """The segment this baseline answers for any description of the scene."""
+        if self.model is None:
+            return 0
         return int(np.argmax(self.model.decision_function(self.scaler.transform(self.segment_features(f)))))
 
     def accuracy(self, test: Sequence[Instance], features: dict[str, SceneFeatures]) -> float:
