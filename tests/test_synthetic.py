@@ -286,6 +286,9 @@ def test_table3_on_a_corpus_with_a_target_per_description(synthetic: Path, tmp_p
     described = {(ex.scene_id, ex.target) for ex in corpus.examples}
     rows = [d for d in report["descriptions"] if d["model"] == "lsp_det"]
     assert {(d["scene"], d["target"]) for d in rows} <= described
-    assert sum(d["examples"] for d in rows) + report["examples_without_target_segment"] == len(corpus.examples)
+    # every described object is a model row, those without a segment too (judged a miss on every count)
+    assert sum(d["examples"] for d in rows) == len(corpus.examples)
+    missed = sum(d["examples"] for d in rows if not d["text"])
+    assert missed >= report["examples_without_target_segment"]
     assert len(rows) > len({d["scene"] for d in rows})  # more than one object per scene
     assert report["table3"]["lsp_det"]["nouns"] > 0.0 and report["table3"]["incremental"]["unique"] > 0.9
