@@ -13,7 +13,7 @@ intrinsics: null
 fold: null       # the fold model to use (default: the one that held the scene out; 0 for pictures)
 out: null        # a PNG with the boxes drawn: chosen (green), landmarks (blue), others (grey)
 json: null       # the grounding as JSON
-solver: lp
+solver: highs    # the same answers as lp (tested), with no compilation per new problem shape
 margin: 1.0      # below this margin to the second-best segment the answer counts as unsure (not tuned)
 
 hydra:

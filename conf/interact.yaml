@@ -20,6 +20,7 @@ host: 127.0.0.1
 port: 8000
 max_text: 300        # characters
 find_margin: 1.0     # find mode asks which one when other segments come within this margin of the best (not tuned)
+find_solver: highs   # find mode's inference: the same answers as lp, with no compilation per new problem shape
 max_body: 16384      # bytes of a request body; larger ones get 413 before they are read
 speak: true          # read descriptions aloud through espeak-ng when it is installed
 generation:

@@ -10,6 +10,7 @@ below ``margin``, or a "the" phrase whose classifiers fit several segments or no
 
 from __future__ import annotations
 
+import copy
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -18,6 +19,7 @@ import cv2
 import numpy as np
 
 from lsp_torch.errors import InputError
+from lsp_torch.inference.solve import make_solver
 from lsp_torch.learning.model import LSPModel
 from lsp_torch.perception.draw import draw_boxes
 from lsp_torch.perception.features import SceneFeatures
@@ -130,8 +132,13 @@ def _phrase_nodes(graph: EvalGraph) -> list[int]:
 
 
 def ground(model: LSPModel, features: SceneFeatures, text: str, margin: float = 1.0,
-           boxes: list[tuple[int, int, int, int]] | None = None) -> Grounding:  # fmt: skip
-    """The model's reading of ``text`` on a scene (``margin``: below it the answer counts as unsure)."""
+           boxes: list[tuple[int, int, int, int]] | None = None, solver: str = "highs") -> Grounding:  # fmt: skip
+    """The model's reading of ``text`` on a scene (``margin``: below it the answer counts as unsure). ``solver``
+    is the inference back end: predictions are the same with each, and HiGHS needs no compilation per new
+    problem shape, which a page that grounds new sentences would otherwise pay on most requests."""
+    if solver != model.solver.name:
+        model = copy.copy(model)  # the same parameters and structures, another inference back end
+        model.solver = make_solver(solver)
     text = " ".join(text.split())
     if not text:
         raise GroundingError("empty text: give a description, e.g. text=\"the red cube\"")
@@ -191,13 +198,14 @@ def _question(g: Grounding) -> tuple[bool, str | None]:
 class Grounder:
     """``ground`` on a training run's scenes and on pictures, with the fold model that fits each."""
 
-    def __init__(self, runs: RunModels, margin: float = 1.0) -> None:
+    def __init__(self, runs: RunModels, margin: float = 1.0, solver: str = "highs") -> None:
         self.runs = runs
         self.margin = margin
+        self.solver = solver
 
     @classmethod
-    def from_run(cls, run_dir: str | Path, solver: str = "lp", margin: float = 1.0) -> Grounder:
-        return cls(RunModels(run_dir, solver), margin)
+    def from_run(cls, run_dir: str | Path, solver: str = "highs", margin: float = 1.0) -> Grounder:
+        return cls(RunModels(run_dir, solver), margin, solver)
 
     def ground(self, text: str, scene: str | None = None, image: str | Path | None = None, fold: int | None = None,
                depth: str | Path | None = None, intrinsics: dict | None = None) -> Grounding:  # fmt: skip
@@ -211,7 +219,7 @@ class Grounder:
         else:
             _, p = self.runs.scene(str(scene))
             index = self.runs.fold_for_scene(str(scene)) if fold is None else fold
-        got = ground(self.runs.model(index), p.features, text, self.margin, [s.box for s in p.segments])
+        got = ground(self.runs.model(index), p.features, text, self.margin, [s.box for s in p.segments], self.solver)
         got.fold = index
         return got
 

@@ -182,10 +182,19 @@ def canonical(s: LPStructure, c: np.ndarray, b_eq: np.ndarray, x: np.ndarray) ->
     return x
 
 
-def with_referent(s: LPStructure, c: np.ndarray, b_eq: np.ndarray, entity: int) -> np.ndarray | None:
-    """The exact optimum among the 0/1 solutions whose root holds ``entity`` (None when none is feasible)."""
+def with_referent(s: LPStructure, c: np.ndarray, b_eq: np.ndarray, entity: int,
+                  below: float | None = None) -> np.ndarray | None:  # fmt: skip
+    """The exact optimum among the 0/1 solutions whose root holds ``entity``; None when none is feasible, or
+    (with ``below``) when even the LP relaxation cannot bring ``c·x`` under ``below``. An integral LP answer is
+    the optimum; only a fractional one costs a branch and bound."""
     lb, ub = s.lb.astype(np.float64).copy(), s.ub.astype(np.float64).copy()
     lb[s.root_vars[entity]] = 1.0
+    x = bounded_lp(s, c, b_eq, lb, ub)
+    if x is None or (below is not None and float(c @ x) >= below):
+        return None
+    xr = np.round(x)
+    if np.abs(x - xr).max() < INTEGRALITY_TOL and _feasible(s, xr, b_eq):
+        return xr
     return _branch_and_bound(s, c, b_eq, lb, ub)
 
 

@@ -81,13 +81,14 @@ class Interaction:
     """The scene source, the interaction log and the online learner behind the page."""
 
     def __init__(self, source: SceneSource, log_: InteractionLog, learner: OnlineLearner, max_text: int,
-                 speak: bool, max_body: int, find_margin: float) -> None:  # fmt: skip
+                 speak: bool, max_body: int, find_margin: float, find_solver: str) -> None:  # fmt: skip
         self.source = source
         self.log = log_
         self.learner = learner
         self.max_text = max_text
         self.max_body = max_body
         self.find_margin = find_margin
+        self.find_solver = find_solver
         self.espeak = shutil.which("espeak-ng") if speak else None
         self._speech: OrderedDict[str, bytes] = OrderedDict()
         self._speech_lock = threading.Lock()
@@ -142,7 +143,7 @@ class Interaction:
         if len(text) > self.max_text:
             raise RequestError(413, f"description of {len(text)} characters; at most {self.max_text}")
         try:
-            got = self.learner.ground(s.key, text, self.find_margin)
+            got = self.learner.ground(s.key, text, self.find_margin, self.find_solver)
         except GroundingError as e:
             raise RequestError(400, str(e)) from None
         out = got.as_dict()
@@ -351,7 +352,7 @@ def build_interaction(cfg: DictConfig) -> Interaction:
         (learner.remember if item.seq <= learner.learned else learner.submit)(item)
     learner.start()
     return Interaction(source, ilog, learner, int(cfg.max_text), bool(cfg.speak), int(cfg.max_body),
-                       float(cfg.find_margin))
+                       float(cfg.find_margin), str(cfg.find_solver))
 
 
 def scene_png(path: Path) -> bytes:

@@ -260,10 +260,10 @@ class OnlineLearner:
                 self._generator = (self.version, fit_generator(self.model, tokens, self.generation))
             return self._generator[1].describe(self.features(scene), segment)
 
-    def ground(self, scene: str, text: str, margin: float) -> Grounding:
+    def ground(self, scene: str, text: str, margin: float, solver: str) -> Grounding:
         """The current model's reading of ``text`` on a scene (``grounding.ground``)."""
         with self.lock:
-            return ground(self.model, self.features(scene), text, margin)
+            return ground(self.model, self.features(scene), text, margin, solver=solver)
 
     def predict(self, scene: str, text: str) -> list[int]:
         """The segments an utterance refers to under the current model."""

@@ -230,12 +230,8 @@ class LSPModel:
                 if bound <= self._reach(totals, within):
                     break  # no later parse can change the best two or enter the band
                 for e in range(E):
-                    lb = s.lb.astype(np.float64).copy()
-                    lb[s.root_vars[e]] = 1.0
-                    x = bounded_lp(s, c, b_eq, lb)
-                    if x is None or offset - float(c @ x) <= max(totals[e], self._reach(totals, within)):
-                        continue
-                    x = with_referent(s, c, b_eq, e)
+                    need = max(totals[e], self._reach(totals, within))  # what this parse must beat for e
+                    x = with_referent(s, c, b_eq, e, offset - need if np.isfinite(need) else None)
                     if x is not None:
                         totals[e] = max(totals[e], offset - float(c @ x))
             if np.isfinite(totals).any():
