@@ -31,8 +31,9 @@ from lsp_torch.semantics.lexicon import induce_lexicon  # noqa: E402
 from lsp_torch.semantics.tokens import tokenize_many  # noqa: E402
 
 
-def problems(root: Path, n: int, seed: int) -> list[tuple]:
-    """(structure, category scores, relation scores, gold) from parses of real descriptions, random scores."""
+def problems(root: Path, n: int, seed: int, entities: int | None = None) -> list[tuple]:
+    """(structure, category scores, relation scores, gold) from parses of real descriptions, random scores; with
+    ``entities``, the same parses posed on scenes of that many objects (the gold one drawn at random)."""
     corpus = load_corpus(root)
     rng = np.random.default_rng(seed)
     lex = induce_lexicon([e.text for e in corpus.examples], "lsp_det")
@@ -42,7 +43,7 @@ def problems(root: Path, n: int, seed: int) -> list[tuple]:
     toks = tokenize_many([corpus.examples[i].text for i in order])
     for i, t in zip(order, toks, strict=True):
         ex = corpus.examples[i]
-        E = len(corpus.scenes[ex.scene_id].objects)
+        E = entities or len(corpus.scenes[ex.scene_id].objects)
         for p in parser.parse(t, {"skip": -1.0}, k=3):
             try:
                 g = compile_graph(p.term)
@@ -52,7 +53,7 @@ def problems(root: Path, n: int, seed: int) -> list[tuple]:
             reading = ["literal", "relational"][len(out) % 2]
             s, cats, rels = build_structure(g, E, kind, reading, one_object=kind is ProblemKind.PREDICT)
             gold = np.zeros(E, dtype=bool)
-            gold[corpus.scenes[ex.scene_id].object_index(ex.target)] = True
+            gold[corpus.scenes[ex.scene_id].object_index(ex.target) if entities is None else rng.integers(E)] = True
             out.append((s, rng.normal(size=(len(cats), E)), rng.normal(size=(len(rels), E, E)), gold))
             if len(out) >= n:
                 return out

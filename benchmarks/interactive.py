@@ -6,8 +6,9 @@ Starts ``python interact.py`` on the synthetic corpus (40 scenes) from an empty 
 posts (the corpus' first 60 utterances, each on its target's segment) one after another while the learner
 works through them (median reply time), then 30 description requests (median; how many got a description, and
 the first ten), then the next 60 utterances as find requests (median grounding time, and on the scenes with the
-most segments; requests with no known word are answered at once and not counted), then 100 training posts from 100 threads at once, and counts what the log holds and whether
-any record is there twice. The targets (300 ms, 1 s, 200 ms) are the baselines of the ratios.
+most segments; requests with no known word are answered at once and not counted), then 100 training posts
+from 100 threads at once, and counts what the log holds and whether any record is there twice. The targets
+(300 ms, 1 s, 200 ms) are the baselines of the ratios.
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ defaults:
   - logger: tensorboard
   - experiment: null
   - hparams_search: null
-  - override hydra/launcher: joblib
+  - override hydra/launcher: local   # conf/hydra/launcher: local (joblib), ray_local, ray_cluster, slurm
 
 seed: 0
 split: scene      # scene: held-out scene groups (honest on GRE3D3); participant: held-out people, as the paper
@@ -32,5 +32,3 @@ hydra:
     config:
       override_dirname:
         exclude_keys: [data.root, paths.cache_dir, paths.output_dir, run_dir, n_jobs, trainer.progress]
-  launcher:
-    n_jobs: 2

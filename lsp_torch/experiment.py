@@ -34,6 +34,7 @@ from lsp_torch.learning.trainer import Trainer, TrainerSettings, evaluate_instan
 from lsp_torch.perception.scene import PerceivedScene
 from lsp_torch.run_folder import WriterLock, check_fold, clear_fold, record_fold, watch_parent
 from lsp_torch.semantics.lexicon import induce_lexicon
+from lsp_torch.semantics.tokens import Token, known_tokens, remember_tokens, tokenize_many
 
 __all__ = ["train", "check_run", "prepare", "fold_model_path", "load_fold_model", "model_settings", "trainer_settings",
            "METRIC"]  # fmt: skip
@@ -157,6 +158,7 @@ def train_fold(
     test_set = make_instances(corpus, fold.test, perceived)
     features = {sid: p.features for sid, p in perceived.items()}
     final = fold_dir / MODEL_FILE
+    result = None
     if final.is_file():  # reused only after run_folder.check_fold found the same deciding config
         model, blob = load_fold_model(run_dir, fold.index, cfg.solver.name, {i.scene_id for i in test_set})
         history = blob["history"]
@@ -173,6 +175,7 @@ def train_fold(
         if cfg.trainer.resume:
             trainer.resume()
         history = trainer.fit(train_set, features, test_set, description=f"fold {fold.index}")
+        result = trainer.held_out_result
         if logger is not None:
             seen, picks = set(), []
             for inst in test_set:
@@ -187,17 +190,20 @@ def train_fold(
         atomic_torch_save(blob, final)
         atomic_write_text(fold_dir / "lexicon.json", model.lexicon.to_json())
         atomic_write_text(fold_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
-    result = evaluate_instances(model, test_set, features)
+    if result is None:
+        result = evaluate_instances(model, test_set, features)
     result["fold"] = fold.index
     result["held_out"] = list(fold.held_out)
     result["history"] = history
     return model, test_set, result
 
 
-def _fold_job(cfg: DictConfig, index: int, out: Path, parent: int) -> dict[str, Any]:
-    """One fold in a worker process (perception comes from the cache the parent filled); it dies with the
-    parent and writes nothing after it is gone."""
+def _fold_job(cfg: DictConfig, index: int, out: Path, parent: int, tokens: dict[str, tuple[Token, ...]]
+              ) -> dict[str, Any]:  # fmt: skip
+    """One fold in a worker process (perception comes from the cache the parent filled, tokens from the
+    parent); it dies with the parent and writes nothing after it is gone."""
     watch_parent(parent)
+    remember_tokens(tokens)
     logging.basicConfig(level=logging.INFO, format="[%(asctime)s][%(name)s][%(levelname)s] - %(message)s")
     torch.set_num_threads(1)  # one core per fold process: the tensors are small, and the processes share the CPU
     seed_everything(int(cfg.seed))
@@ -234,7 +240,9 @@ def _train_locked(cfg: DictConfig, out: Path) -> dict[str, Any]:
         from joblib import Parallel, delayed
 
         parent = os.getpid()
-        per_fold = Parallel(n_jobs=jobs)(delayed(_fold_job)(cfg, fold.index, out, parent) for fold in folds)
+        tokenize_many([e.text for e in corpus.examples])  # once here rather than in every worker
+        tokens = known_tokens()
+        per_fold = Parallel(n_jobs=jobs)(delayed(_fold_job)(cfg, fold.index, out, parent, tokens) for fold in folds)
     else:
         per_fold = [train_fold(cfg, corpus, perceived, fold, out)[2] for fold in folds]
     for result in per_fold:

@@ -108,3 +108,36 @@ def test_sweep_runs_through_the_joblib_launcher(small_corpus, tmp_path):
     assert len(metrics) == 2
     assert {json.loads(m.read_text())["model"] for m in metrics} == {"lsp", "lsp_det"}
     assert "joblib" in (tmp_path / "multirun" / "multirun.yaml").read_text()
+
+
+@pytest.mark.slow
+def test_sweep_runs_on_a_local_ray_cluster(small_corpus, tmp_path):
+    """The Ray launcher (cluster extra) starts a local cluster and runs the four jobs of a 2 x 2 sweep on it."""
+    import subprocess
+    import sys
+
+    run = subprocess.run(
+        [sys.executable, "train.py", "-m", "hydra/launcher=ray_local", "experiment=smoke", "model=lsp,lsp_det",
+         "seed=0,1", "folds=2", "n_jobs=1", "logger=none", *on_corpus(small_corpus),
+         f"paths.cache_dir={tmp_path / 'cache'}", f"hydra.sweep.dir={tmp_path / 'multirun'}"],
+        cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=1200,
+    )  # fmt: skip
+    assert run.returncode == 0, run.stderr[-3000:]
+    metrics = sorted((tmp_path / "multirun").glob("*/metrics.json"))
+    assert len(metrics) == 4
+    assert sorted(json.loads(m.read_text())["model"] for m in metrics) == ["lsp", "lsp", "lsp_det", "lsp_det"]
+    assert sorted(m.parent.name.split("seed=")[1][0] for m in metrics) == ["0", "0", "1", "1"]
+    assert all(0.0 <= json.loads(m.read_text())["accuracy"] <= 1.0 for m in metrics)
+    assert "hydra_ray_launcher" in (tmp_path / "multirun" / "multirun.yaml").read_text()
+
+
+@pytest.mark.parametrize("launcher", ["local", "ray_local", "ray_cluster", "slurm"])
+def test_every_launcher_composes(launcher):
+    """Each sweep launcher's config composes with train.yaml (a joblib-only key there once broke the others)."""
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, "train.py", f"hydra/launcher={launcher}", "--cfg", "hydra"],
+                         cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert "_target_: hydra_plugins" in run.stdout

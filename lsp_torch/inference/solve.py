@@ -2,10 +2,11 @@
 
 Back ends (``conf/solver``):
 
-- ``lp`` (default): each LP structure is compiled once by cvxpy (DPP, scores and γ* as parameters); a solve only
-  fills the parameter values into the compiled matrices (as cvxpylayers does) and re-solves with Clarabel,
-  whose solver object is kept and updated in place.
-- ``cvxpy``: the same problem re-solved through cvxpy's own DPP path (for comparison).
+- ``lp`` (default): each LP structure is put once into Clarabel's conic form (the form cvxpy compiles it to,
+  built from the structure's matrices); a solve updates the costs and γ* in Clarabel's solver object, kept per
+  structure, and re-solves.
+- ``cvxpy``: the same problem as a cvxpy model, re-solved through cvxpy's DPP path (scores and γ* as
+  parameters; the modelling reference the tests hold ``lp`` to).
 - ``highs``: the same LP with HiGHS (vertex solutions), through highspy; the speed floor in the benchmark.
 - ``milp``: the exact ILP with HiGHS's branch and bound (scipy.optimize.milp).
 - ``naive``: a new cvxpy problem per solve (the benchmark's baseline).
@@ -371,48 +372,27 @@ class ClarabelSolver(Solver):
         self.settings.tol_feas = tol
 
     def _compiled(self, s: LPStructure) -> dict:
-        """Compile once: cvxpy's conic form of the structure, and the affine maps from (c, b_eq) to Clarabel's
-        (q, b), read off cvxpy's parameter program so that a solve fills values without touching cvxpy."""
+        """Once per structure: its LP in Clarabel's conic form, ``A x + slack = b`` with the equalities in the
+        zero cone and ``A_ub x ≤ b_ub``, ``x ≤ ub``, ``−x ≤ −lb`` in the nonnegative cone (the form cvxpy
+        compiles this problem to; building it from the matrices directly costs a fraction of a millisecond
+        where cvxpy's compilation costs tens)."""
         got = s.cache.get(self.name)
         if got is not None:
             return got
-        prob, _, c, b = _cvxpy_problem(s)
-        data, _, _ = prob.get_problem_data(cp.CLARABEL)
-        pp = data["param_prob"]
-        m_eq = s.A_eq.shape[0]
-
-        def fill(cv: np.ndarray, bv: np.ndarray) -> tuple[np.ndarray, sp.csc_matrix, np.ndarray]:
-            values = {c.id: cv}
-            if b is not None:
-                values[b.id] = bv
-            q, _, neg_a, bb = pp.apply_parameters(values, keep_zeros=True)
-            return np.asarray(q), sp.csc_matrix(-neg_a), np.asarray(bb)
-
-        zeros_c, zeros_b = np.zeros(s.num_vars), np.zeros(m_eq)
-        q0, a, b0 = fill(zeros_c, zeros_b)
-        probe = np.random.default_rng(0).normal(size=s.num_vars)
-        q1, _, _ = fill(probe, zeros_b)
-        if not np.allclose(q1 - q0, probe):  # cvxpy kept x as is so far; if that ever changes, say so
-            raise RuntimeError("cvxpy's compiled objective is not the LP's cost vector")
-        b_map = np.zeros((len(b0), m_eq))
-        for k in range(m_eq):
-            unit = np.zeros(m_eq)
-            unit[k] = 1.0
-            b_map[:, k] = fill(zeros_c, unit)[2] - b0
-        dims = data["dims"]
-        cones = []
-        if dims.zero:
-            cones.append(clarabel.ZeroConeT(dims.zero))
-        if dims.nonneg:
-            cones.append(clarabel.NonnegativeConeT(dims.nonneg))
-        got = {"q0": q0, "A": a, "b0": b0, "b_map": sp.csr_matrix(b_map), "cones": cones, "solver": None, "b": None}
+        n, m_eq, m_ub = s.num_vars, s.A_eq.shape[0], s.A_ub.shape[0]
+        eye = sp.identity(n, format="csc")
+        a = sp.vstack([s.A_eq, s.A_ub, eye, -eye], format="csc")
+        lb, ub = s.lb.astype(np.float64), s.ub.astype(np.float64)
+        cones = [clarabel.ZeroConeT(m_eq)] if m_eq else []
+        cones.append(clarabel.NonnegativeConeT(m_ub + 2 * n))
+        got = {"A": a, "tail": np.r_[s.b_ub, ub, -lb], "cones": cones, "solver": None, "b": None}
         s.cache[self.name] = got
         return got
 
     def _lp(self, s: LPStructure, c: np.ndarray, b_eq: np.ndarray) -> np.ndarray | None:
         comp = self._compiled(s)
-        q = comp["q0"] + c
-        b = comp["b0"] + comp["b_map"] @ b_eq
+        q = np.asarray(c, dtype=np.float64)
+        b = np.r_[b_eq, comp["tail"]]
         if comp["solver"] is None:
             n = len(q)
             comp["solver"] = clarabel.DefaultSolver(

@@ -105,6 +105,7 @@ class LSPModel:
         self.parse_scorer = ParseScorer(self.parse_feature_names(lexicon, settings.rules), settings.init_weights)
         self.solver = make_solver(solver) if isinstance(solver, str) else solver
         self._structures: dict[tuple, LPStructure] = {}
+        self._parses: tuple[bytes, dict[tuple[Token, ...], tuple[int, list[tuple[int, Candidate]]]]] = (b"", {})
 
     # ------------------------------------------------------------ parts
     @staticmethod
@@ -129,14 +130,27 @@ class LSPModel:
         return self.grounding(cat, rel)
 
     def candidates(self, tokens: tuple[Token, ...], k: int) -> list[Candidate]:
-        """The k best parses under the current parse weights that compile to evaluation graphs."""
-        out = []
-        for p in self.parser.parse(tokens, self.parse_scorer.weight_map(), k=k):
-            try:
-                out.append(Candidate(p, compile_graph(p.term)))
-            except CompileError:
-                continue
-        return out
+        """The k best parses under the current parse weights that compile to evaluation graphs.
+
+        Charts are kept while the parse weights stay as they are (an evaluation pass and the re-parse of the
+        next epoch see the same weights; an utterance said twice is charted once); the k best are a prefix of
+        the chart's ranking, so a smaller k is a slice of a larger one."""
+        weights = self.parse_scorer.weight.detach().numpy().tobytes()
+        snapshot, cache = self._parses
+        if snapshot != weights:
+            cache = {}
+            self._parses = (weights, cache)
+        got = cache.get(tokens)
+        if got is None or got[0] < k:
+            ranked = []
+            for rank, p in enumerate(self.parser.parse(tokens, self.parse_scorer.weight_map(), k=k)):
+                try:
+                    ranked.append((rank, Candidate(p, compile_graph(p.term))))
+                except CompileError:
+                    continue
+            got = (k, ranked)
+            cache[tokens] = got
+        return [c for rank, c in got[1] if rank < k]
 
     # ------------------------------------------------------------ inference
     def structure(

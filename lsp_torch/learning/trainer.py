@@ -140,6 +140,8 @@ class Trainer:
         self.extra_state = extra_state
         self.optimizer = _optimizer(settings.optimizer, model.parameters(), settings.lr)
         self.history: list[dict[str, float]] = []
+        #: The held-out evaluation of the last epoch (the trained model's, when ``fit`` ran to the end).
+        self.held_out_result: dict[str, Any] | None = None
         self.start_epoch = 0
         self._avg: list[torch.Tensor] = [p.detach().clone() for p in model.parameters()]
         self._avg_steps = 0
@@ -262,7 +264,10 @@ class Trainer:
                 with self._averaged():
                     metrics["train_accuracy"] = evaluate_instances(model, sample, features)["accuracy"]
                     if held_out:
-                        metrics["heldout_accuracy"] = evaluate_instances(model, held_out, features)["accuracy"]
+                        result = evaluate_instances(model, held_out, features)
+                        metrics["heldout_accuracy"] = result["accuracy"]
+                        if epoch + 1 == s.epochs:
+                            self.held_out_result = result
             metrics["epoch_seconds"] = time.perf_counter() - t0
             self.history.append(metrics)
             if self.logger is not None:

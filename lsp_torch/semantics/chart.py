@@ -11,11 +11,12 @@ raised to a bare noun phrase ``NP`` (the unary rule ``bare``: "on red cube" as w
 
 from __future__ import annotations
 
+import heapq
 from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
-from lsp_torch.semantics.ccg import NP, PHRASES, RULES, Category, N, Rule
+from lsp_torch.semantics.ccg import NP, PHRASES, RULES, Category, Rule
 from lsp_torch.semantics.lexicon import LexEntry, Lexicon
 from lsp_torch.semantics.logic import Term, normalize
 from lsp_torch.semantics.tokens import Token
@@ -55,11 +56,24 @@ class Parse:
         return dict(self.features)
 
 
-def _by_category(items: list[_Item]) -> dict[Category, list[_Item]]:
-    out: dict[Category, list[_Item]] = {}
-    for it in items:
-        out.setdefault(it.category, []).append(it)
-    return out
+_Group = tuple[Category, list[_Item], list[int]]
+
+
+def _by_category(items: list[_Item]) -> dict[str, _Group]:
+    """A cell's items grouped by category (keyed by its printed form: string keys hash and compare in C), each
+    group best first with the items' positions in the cell (ties in cell order)."""
+    out: dict[str, tuple[Category, list[int]]] = {}
+    for n, it in enumerate(items):
+        got = out.get(it.category.text)
+        if got is None:
+            out[it.category.text] = (it.category, [n])
+        else:
+            got[1].append(n)
+    groups: dict[str, _Group] = {}
+    for text, (cat, pos) in out.items():
+        pos.sort(key=lambda n: (-items[n].score, n))
+        groups[text] = (cat, [items[n] for n in pos], pos)
+    return groups
 
 
 def entry_type(entry: LexEntry) -> str:
@@ -104,13 +118,17 @@ class ChartParser:
         # Meanings of combinations already built (terms are immutable), shared by every parse of this parser:
         # re-parsing a training set under new weights rebuilds nothing.
         self._memo: dict[tuple, Term] = {}
-        self._categories: dict[tuple[str, Category, Category], Category | None] = {}
+        self._combos: dict[tuple[str, str], tuple[tuple[Rule, Category], ...]] = {}
+        self._pairs: dict[tuple[tuple[str, ...], tuple[str, ...]], list[tuple]] = {}
 
-    def _category(self, rule: Rule, lc: Category, rc: Category) -> Category | None:
-        key = (rule.name, lc, rc)
-        if key not in self._categories:
-            self._categories[key] = rule.category(lc, rc)
-        return self._categories[key]
+    def _combinations(self, lc: Category, rc: Category) -> tuple[tuple[Rule, Category], ...]:
+        """The rules that combine ``lc`` with ``rc``, with their result categories (in rule order)."""
+        key = (lc.text, rc.text)
+        got = self._combos.get(key)
+        if got is None:
+            got = tuple((r, cat) for r in self.rules if (cat := r.category(lc, rc)) is not None)
+            self._combos[key] = got
+        return got
 
     def parse(
         self,
@@ -126,7 +144,7 @@ class ChartParser:
         if n == 0:
             return []
         chart: dict[tuple[int, int], list[_Item]] = {}
-        groups: dict[tuple[int, int], dict[Category, list[_Item]]] = {}
+        groups: dict[tuple[int, int], dict[str, _Group]] = {}
         rule_bonus = {r.name: w.get(f"rule:{r.name}", 0.0) for r in self.rules}
         self._bare_bonus = w.get(f"rule:{BARE}", 0.0)
         if len(self._memo) > 500_000:
@@ -145,30 +163,7 @@ class ChartParser:
         for length in range(2, n + 1):
             for i in range(0, n - length + 1):
                 j = i + length
-                # Candidates are ranked by score before any meaning is built; meanings are built in rank order
-                # until the cell holds ``beam`` distinct (category, meaning) items.
-                cands: list[tuple[float, int, Category, Rule | None, _Item, _Item | None, int]] = []
-                for m in range(i + 1, j):
-                    lefts, rights = groups[(i, m)], groups[(m, j)]
-                    for lc, litems in lefts.items():
-                        for rc, ritems in rights.items():
-                            for rule in self.rules:
-                                cat = self._category(rule, lc, rc)
-                                if cat is None:
-                                    continue
-                                bonus = rule_bonus[rule.name]
-                                for left in litems:
-                                    for right in ritems:
-                                        cands.append((left.score + right.score + bonus, len(cands), cat, rule, left,
-                                                      right, -1))  # fmt: skip
-                # Skip the first or the last word of the span.
-                for skip_at, inner in ((i, (i + 1, j)), (j - 1, (i, j - 1))):
-                    cost = skip_cost[skip_at]
-                    if cost is not None:
-                        for it in chart[inner]:
-                            cands.append((it.score + cost, len(cands), it.category, None, it, None, skip_at))
-                cands.sort(key=lambda c: (-c[0], c[1]))
-                chart[(i, j)] = self._fill(cands, tokens, (i, j))
+                chart[(i, j)] = self._fill(*self._cubes(groups, chart, skip_cost, rule_bonus, i, j), tokens, (i, j))
                 groups[(i, j)] = _by_category(chart[(i, j)])
         roots = [it for it in chart[(0, n)] if it.category in PHRASES]
         best: dict[Term, _Item] = {}
@@ -186,44 +181,116 @@ class ChartParser:
                              tuple(sorted(skipped)), tuple(entries)))  # fmt: skip
         return out
 
-    def _fill(self, cands: list, tokens: Sequence[Token], span: tuple[int, int], lexical: bool = False) -> list[_Item]:
-        """The best ``beam`` distinct items of each category, building meanings in rank order."""
-        seen: set[tuple[Category, tuple]] = set()
-        per_category: dict[Category, int] = {}
-        out: list[_Item] = []
-        for score, _, cat, rule, left, right, skip_at in cands:
-            if per_category.get(cat, 0) >= self.beam:
+    def _cubes(
+        self,
+        groups: dict[tuple[int, int], dict[str, _Group]],
+        chart: dict[tuple[int, int], list[_Item]],
+        skip_cost: list[float | None],
+        rule_bonus: dict[str, float],
+        i: int,
+        j: int,
+    ) -> tuple[list[tuple], list[tuple]]:
+        """The ways of building cell (i, j), each a grid of candidates sorted along its axes (a split, two
+        categories and a rule; or a skipped end word and a category), as a heap of their best corners and the
+        grids themselves. Heap keys break score ties in the order of exhaustive enumeration (split, left and
+        right category, rule, left and right item), so lazy expansion fills the cell as sorting every candidate
+        would."""
+        heap: list[tuple] = []
+        cubes: list[tuple] = []
+        for m in range(i + 1, j):
+            lefts, rights = groups[(i, m)], groups[(m, j)]
+            for ltext, rtext, lci, rci, rule_i, rule, cat in self._pairings(lefts, rights):
+                _, litems, lpos = lefts[ltext]
+                _, ritems, rpos = rights[rtext]
+                bonus = rule_bonus[rule.name]
+                prefix = (0, m, lci, rci, rule_i)
+                heap.append((-(litems[0].score + ritems[0].score + bonus), prefix, lpos[0], rpos[0], len(cubes), 0, 0))
+                cubes.append((cat, rule, litems, ritems, lpos, rpos, bonus, prefix, -1))
+        for side, (skip_at, inner) in enumerate(((i, (i + 1, j)), (j - 1, (i, j - 1)))):
+            cost = skip_cost[skip_at]
+            if cost is None:
                 continue
-            if lexical:
-                item, term = left, left.term
-            elif rule is None:
+            for cat, items, pos in _by_category(chart[inner]).values():
+                prefix = (1, side)
+                heap.append((-(items[0].score + cost), prefix, pos[0], 0, len(cubes), 0, 0))
+                cubes.append((cat, None, items, None, pos, None, cost, prefix, skip_at))
+        heapq.heapify(heap)
+        return heap, cubes
+
+    def _pairings(self, lefts: dict[str, _Group], rights: dict[str, _Group]) -> list[tuple]:
+        """``(left category, right category, their positions, rule index, rule, result)`` for every rule that
+        combines a category of ``lefts`` with one of ``rights`` (cached by the cells' category lists, which recur
+        across spans and utterances)."""
+        key = (tuple(lefts), tuple(rights))
+        got = self._pairs.get(key)
+        if got is None:
+            got = [
+                (lc.text, rc.text, lci, rci, rule_i, rule, cat)
+                for lci, (lc, _, _) in enumerate(lefts.values())
+                for rci, (rc, _, _) in enumerate(rights.values())
+                for rule_i, (rule, cat) in enumerate(self._combinations(lc, rc))
+            ]
+            self._pairs[key] = got
+        return got
+
+    def _fill(self, heap: list[tuple], cubes: list[tuple], tokens: Sequence[Token], span: tuple[int, int]
+              ) -> list[_Item]:  # fmt: skip
+        """The best ``beam`` distinct items of each category, taking candidates best first from the grids and
+        building meanings in that order; a grid whose category is full is dropped."""
+        seen: set[tuple[str, Term]] = set()
+        per_category: dict[str, int] = {}
+        out: list[_Item] = []
+        beam, memo, keep = self.beam, self._memo, self._keep
+        pop, push = heapq.heappop, heapq.heappush
+        while heap:
+            neg, _, _, _, cube, a, b = pop(heap)
+            cat, rule, lefts, rights, lpos, rpos, bonus, prefix, skip_at = cubes[cube]
+            ctext = cat.text
+            if per_category.get(ctext, 0) >= beam:
+                continue
+            left = lefts[a]
+            if rights is None:  # a lexical or skip grid: one axis
+                if a + 1 < len(lefts):
+                    push(heap, (-(lefts[a + 1].score + bonus), prefix, lpos[a + 1], 0, cube, a + 1, 0))
                 term = left.term
-                item = _Item(
-                    cat, term, score, "skip", children=(left,), skipped=tokens[skip_at], span=(skip_at, skip_at + 1)
-                )
+                if skip_at < 0:
+                    item = left
+                else:
+                    item = _Item(cat, term, -neg, "skip", children=(left,), skipped=tokens[skip_at],
+                                 span=(skip_at, skip_at + 1))  # fmt: skip
             else:
-                mkey = (rule.name, left.category, left.term, right.category, right.term)
-                term = self._memo.get(mkey)
+                right = rights[b]
+                if b == 0 and a + 1 < len(lefts):
+                    push(heap, (-(lefts[a + 1].score + right.score + bonus), prefix, lpos[a + 1], rpos[0], cube,
+                                a + 1, 0))  # fmt: skip
+                if b + 1 < len(rights):
+                    push(heap, (-(left.score + rights[b + 1].score + bonus), prefix, lpos[a], rpos[b + 1], cube, a,
+                                b + 1))  # fmt: skip
+                mkey = (rule.name, left.category.text, left.term, right.category.text, right.term)
+                term = memo.get(mkey)
                 if term is None:
                     term = rule.meaning(left.category, left.term, right.category, right.term)
-                    self._memo[mkey] = term
-                item = _Item(cat, term, score, rule.name, children=(left, right), span=span)
-            key = (cat, term.key)
+                    memo[mkey] = term
+                item = _Item(cat, term, -neg, rule.name, children=(left, right), span=span)
+            key = (ctext, term)
             if key in seen:
                 continue
             seen.add(key)
-            if self._keep is not None and not lexical and rule is not None and not self._keep(cat, term):
+            if keep is not None and rule is not None and not keep(cat, term):
                 continue
-            per_category[cat] = per_category.get(cat, 0) + 1
+            per_category[ctext] = per_category.get(ctext, 0) + 1
             out.append(item)
-            if cat == N and (NP, term.key) not in seen and per_category.get(NP, 0) < self.beam:
-                seen.add((NP, term.key))
-                per_category[NP] = per_category.get(NP, 0) + 1
-                out.append(_Item(NP, term, score + self._bare_bonus, BARE, children=(item,), span=item.span))
+            if ctext == "N" and ("NP", term) not in seen and per_category.get("NP", 0) < beam:
+                seen.add(("NP", term))
+                per_category["NP"] = per_category.get("NP", 0) + 1
+                out.append(_Item(NP, term, item.score + self._bare_bonus, BARE, children=(item,), span=item.span))
         return out
 
     def _prune(self, items: list[_Item]) -> list[_Item]:
-        ranked = sorted(enumerate(items), key=lambda x: (-x[1].score, x[0]))
-        return self._fill(
-            [(it.score, n, it.category, None, it, None, -1) for n, it in ranked], (), (0, 0), lexical=True
-        )
+        """A word's entries, the best ``beam`` of each category."""
+        heap, cubes = [], []
+        for cat, group, pos in _by_category(items).values():
+            heap.append((-group[0].score, (), pos[0], 0, len(cubes), 0, 0))
+            cubes.append((cat, None, group, None, pos, None, 0.0, (), -1))
+        heapq.heapify(heap)
+        return self._fill(heap, cubes, (), (0, 0))

@@ -45,6 +45,7 @@ import unicodedata
 from collections import Counter
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 
 from lsp_torch.semantics.ccg import Category, parse_category
 from lsp_torch.semantics.logic import And, App, Exists, Lam, Pred, Presup, Term
@@ -75,7 +76,7 @@ class LexEntry:
     term: Term
     source: str  # what made it: a POS tag, "be" or "det"
 
-    @property
+    @cached_property
     def id(self) -> str:
         return f"{self.word} := {self.category} : {self.term}"
 

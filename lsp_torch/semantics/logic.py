@@ -58,11 +58,15 @@ class Term:
     def key(self) -> tuple:
         return _key(self, ())
 
+    @cached_property
+    def _hash(self) -> int:
+        return hash(self.key)
+
     def __eq__(self, other: object) -> bool:
-        return isinstance(other, Term) and self.key == other.key
+        return self is other or (isinstance(other, Term) and self._hash == other._hash and self.key == other.key)
 
     def __hash__(self) -> int:
-        return hash(self.key)
+        return self._hash
 
     def __call__(self, *args: Term) -> Term:
         out: Term = self

@@ -9,7 +9,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import lru_cache
 
-__all__ = ["Token", "tokenize", "tokenize_many"]
+__all__ = ["Token", "tokenize", "tokenize_many", "known_tokens", "remember_tokens"]
 
 
 @dataclass(frozen=True)
@@ -53,3 +53,13 @@ def tokenize_many(texts: Iterable[str]) -> list[tuple[Token, ...]]:
     for text, doc in zip(todo, _nlp().pipe([t.lower() for t in todo], batch_size=256), strict=True):
         _CACHE[text] = tuple(_tokens(doc))
     return [_CACHE[t] for t in texts]
+
+
+def known_tokens() -> dict[str, tuple[Token, ...]]:
+    """Every utterance tokenized so far, to hand to worker processes (which then need not load spaCy)."""
+    return dict(_CACHE)
+
+
+def remember_tokens(known: dict[str, tuple[Token, ...]]) -> None:
+    """Take tokens another process computed (``known_tokens``)."""
+    _CACHE.update(known)
