@@ -105,7 +105,8 @@ def epoch_time(E: int, N: int, cache: Path, profile: Path | None = None) -> dict
             prof.dump_stats(profile)
         history = torch.load(Path(tmp) / "run" / "fold0" / "checkpoint.pt", weights_only=False)["history"]
     h = history[-1]
-    return {"E": E, "N": len(corpus.examples), "train_descriptions": n_train, "epoch_seconds": h["epoch_seconds"],
+    objects = float(np.mean([len(sc.objects) for sc in corpus.scenes.values()]))
+    return {"E": E, "objects_mean": objects, "N": len(corpus.examples), "train_descriptions": n_train, "epoch_seconds": h["epoch_seconds"],
             "solve_seconds": h["solve_seconds"], "solves": h["solves"], "integral_rate": h["integral_rate"],
             "seconds_per_1000": 1000 * h["epoch_seconds"] / max(n_train, 1)}  # fmt: skip
 
@@ -173,7 +174,7 @@ def main() -> None:
             profiled = E == args.train_E[len(args.train_E) // 2] and N == args.train_N[len(args.train_N) // 2]
             r = epoch_time(E, N, cache, prof if profiled else None)
             runs.append(r)
-            print(f"train E={E:>2} N={r['N']:>5}: {r['epoch_seconds']:7.1f} s an epoch, {r['seconds_per_1000']:6.1f} s "
+            print(f"train E={E:>2} (mean {r['objects_mean']:.1f} objects) N={r['N']:>5}: {r['epoch_seconds']:7.1f} s an epoch, {r['seconds_per_1000']:6.1f} s "
                   f"per 1000 descriptions, LP integral {r['integral_rate']:.2f}", flush=True)  # fmt: skip
     smallest = min(args.train_E)
     by_n = sorted((r for r in runs if r["E"] == smallest), key=lambda r: r["N"])

@@ -1,4 +1,6 @@
+import heapq
 import itertools
+import random
 
 import pytest
 
@@ -84,6 +86,44 @@ def _brute_force(lex: Lexicon, toks: list[Token]) -> set:
         return out | {(NP, t) for c, t in out if c == N}  # the unary rule N => NP
 
     return {normalize(t) for c, t in spans(0, len(toks)) if c in PHRASES}
+
+
+class _Exhaustive(ChartParser):
+    """The chart with every candidate of a cell put on the heap at once (each its own one-cell grid, same keys):
+    what lazy expansion must reproduce."""
+
+    def _cubes(self, *args):  # type: ignore[no-untyped-def]
+        heap, cubes = super()._cubes(*args)
+        flat_heap, flat = [], []
+        for cat, rule, lefts, rights, lpos, rpos, bonus, prefix, skip_at in cubes:
+            for a in range(len(lefts)):
+                for b in range(1 if rights is None else len(rights)):
+                    r = None if rights is None else [rights[b]]
+                    score = lefts[a].score + (0.0 if r is None else r[0].score) + bonus
+                    flat_heap.append((-score, prefix, lpos[a], 0 if r is None else rpos[b], len(flat), 0, 0))
+                    flat.append((cat, rule, [lefts[a]], r, [lpos[a]], None if r is None else [rpos[b]], bonus,
+                                 prefix, skip_at))  # fmt: skip
+        heapq.heapify(flat_heap)
+        return flat_heap, flat
+
+
+@pytest.mark.parametrize("beam", [1, 2, 4, 12])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_lazy_cells_equal_exhaustive_ranking(beam, seed):
+    """Cube pruning fills each cell exactly as ranking every candidate would, ties included (weights rounded
+    to tenths make many), across beams that prune hard and barely."""
+    texts = ["the small green ball on top of the blue cube", "a red cube to the left of the big ball",
+             "the ball behind the small yellow cube on the table", "green cube"]  # fmt: skip
+    lex = induce_lexicon(texts)
+    rng = random.Random(seed)
+    names = {f"lex:{e.id}" for es in lex.entries.values() for e in es} | {"skip", "rule:bare"}
+    weights = {n: round(rng.gauss(0, 0.5), 1) for n in sorted(names)}
+    for text in texts:
+        toks = tokenize(text)
+        lazy = ChartParser(lex, beam=beam).parse(toks, weights, k=20)
+        full = _Exhaustive(lex, beam=beam).parse(toks, weights, k=20)
+        assert [(p.term.key, p.score, p.tree) for p in lazy] == [(p.term.key, p.score, p.tree) for p in full]
+        assert lazy
 
 
 @pytest.mark.parametrize("text", ["small red ball", "ball on the cube", "red cube on the ball"])
