@@ -3,7 +3,7 @@
 (a) Per-solve time of the default inference path (``lp``: Clarabel on the structure's conic form) beside a new
     cvxpy problem per solve (``naive``) and highspy (``highs``), on the evaluation graphs of real GRE3D3 parses
     posed on scenes of E objects, E in ``--solve-E``.
-(b) Training time of one epoch (fold 0, LSP+det, annotated boxes, no per-epoch evaluation) per 1000 training
+(b) Training time of one epoch (fold 0, LSP+det, RGB-D segments, no per-epoch evaluation) per 1000 training
     descriptions, on synthetic corpora of E objects a scene and N descriptions, over ``--train-E`` x
     ``--train-N``; with a profile of one of the runs (chart parsing, classifier scores, LP building, solving,
     the rest), and the log-log slopes ``slope_N`` (epoch time against N at the smallest E) and ``slope_E``
@@ -76,7 +76,6 @@ def train_cfg(E: int, N: int, run_dir: Path, cache: Path):  # type: ignore[no-un
         "data.generator.descriptions_per_scene=3",
         f"data.generator.scene.min_objects={E}",
         f"data.generator.scene.max_objects={E}",
-        "segmentation=oracle",
         "trainer.epochs=1",
         "trainer.eval_every=0",
         "trainer.progress=false",
@@ -106,7 +105,8 @@ def epoch_time(E: int, N: int, cache: Path, profile: Path | None = None) -> dict
         history = torch.load(Path(tmp) / "run" / "fold0" / "checkpoint.pt", weights_only=False)["history"]
     h = history[-1]
     objects = float(np.mean([len(sc.objects) for sc in corpus.scenes.values()]))
-    return {"E": E, "objects_mean": objects, "N": len(corpus.examples), "train_descriptions": n_train, "epoch_seconds": h["epoch_seconds"],
+    return {"E": E, "objects_mean": objects, "N": len(corpus.examples), "train_descriptions": n_train,
+            "epoch_seconds": h["epoch_seconds"],
             "solve_seconds": h["solve_seconds"], "solves": h["solves"], "integral_rate": h["integral_rate"],
             "seconds_per_1000": 1000 * h["epoch_seconds"] / max(n_train, 1)}  # fmt: skip
 
@@ -165,17 +165,21 @@ def main() -> None:
     ap.add_argument("--problems", type=int, default=150)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
-    solve = per_solve(args.solve_E, args.problems, args.seed)
+    solve = per_solve(args.solve_E, args.problems, args.seed) if args.solve_E else {}
     cache = PROJECT_ROOT / ".cache"
     runs = []
     prof = Path(tempfile.gettempdir()) / "lsp_scaling.prof"
+    prof.unlink(missing_ok=True)
     for E in args.train_E:
         for N in args.train_N:
-            profiled = E == args.train_E[len(args.train_E) // 2] and N == args.train_N[len(args.train_N) // 2]
-            r = epoch_time(E, N, cache, prof if profiled else None)
+            r = epoch_time(E, N, cache)
             runs.append(r)
-            print(f"train E={E:>2} (mean {r['objects_mean']:.1f} objects) N={r['N']:>5}: {r['epoch_seconds']:7.1f} s an epoch, {r['seconds_per_1000']:6.1f} s "
-                  f"per 1000 descriptions, LP integral {r['integral_rate']:.2f}", flush=True)  # fmt: skip
+            print(f"train E={E:>2} (mean {r['objects_mean']:.1f} objects) N={r['N']:>5}: {r['epoch_seconds']:7.1f} s "
+                  f"an epoch, {r['seconds_per_1000']:6.1f} s per 1000 descriptions, LP integral "
+                  f"{r['integral_rate']:.2f}", flush=True)  # fmt: skip
+    middle = {"E": args.train_E[len(args.train_E) // 2], "N": args.train_N[len(args.train_N) // 2]}
+    if runs:  # the profile is its own run: cProfile slows what it watches
+        epoch_time(middle["E"], middle["N"], cache, prof)
     smallest = min(args.train_E)
     by_n = sorted((r for r in runs if r["E"] == smallest), key=lambda r: r["N"])
     Es = sorted(solve)
@@ -183,9 +187,9 @@ def main() -> None:
         "per_solve_median_ms": {str(E): v for E, v in solve.items()},
         "training": runs,
         "slope_N": slope([r["N"] for r in by_n], [r["epoch_seconds"] for r in by_n]),
-        "slope_E": slope(Es, [solve[E]["lp"] for E in Es]),
+        "slope_E": slope(Es, [solve[E]["lp"] for E in Es]) if Es else float("nan"),
         "profile": profile_parts(prof) if prof.is_file() else {},
-        "profiled_run": {"E": args.train_E[len(args.train_E) // 2], "N": args.train_N[len(args.train_N) // 2]},
+        "profiled_run": middle,
     }
     print(f"slope_N {report['slope_N']:.2f} (epoch time against N at E={smallest}); slope_E {report['slope_E']:.2f} "
           f"(lp per-solve time against E)")  # fmt: skip
