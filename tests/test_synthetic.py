@@ -273,6 +273,7 @@ def test_jobs_asking_for_the_same_corpus_at_once_generate_it_once(tmp_path: Path
     assert not any(p.name.endswith(".partial") for p in (tmp_path / "synthetic").iterdir())
 
 
+@pytest.mark.slow  # trains two folds and runs the generation task: ~5 minutes
 def test_table3_on_a_corpus_with_a_target_per_description(synthetic: Path, tmp_path: Path) -> None:
     """Synthetic scenes have a target per description, not per scene: each described object is generated for
     once, weighted by its descriptions, and judged against the generated annotation."""
