@@ -11,17 +11,22 @@
 
     python benchmarks/scaling.py --out outputs/bench_scaling.json [--plot docs/images/scaling.png]
         [--solve-E 3 5 7 10 15 20] [--train-E 3 7 15] [--train-N 300 600 1200 2400]
+    python benchmarks/scaling.py --replot a.json b.json --plot docs/images/scaling.png
+
+The report is rewritten after every measurement, so a run that is stopped keeps what it measured.
 """
 
 from __future__ import annotations
 
 import argparse
 import cProfile
+import json
 import pstats
 import statistics
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -48,8 +53,11 @@ PARTS = {
 }
 
 
-def per_solve(entities: list[int], n_problems: int, seed: int) -> dict[int, dict[str, float]]:
-    """Median ms per solve for each back end at each E (each structure compiled once before timing)."""
+def per_solve(entities: list[int], n_problems: int, seed: int,
+              done: Callable[[int, dict[str, float]], None] | None = None) -> dict[int, dict[str, float]]:  # fmt: skip
+    """Median ms per solve for each back end at each E (each structure compiled once before timing), with the
+    mean and 90th percentile (the fallbacks of fractional relaxations live in the tail) and the share of
+    relaxations that were integral; ``done`` gets each E's figures as they come."""
     data = PROJECT_ROOT.parent / "shared" / "data" / "gre3d3"
     out: dict[int, dict[str, float]] = {}
     for E in entities:
@@ -57,16 +65,26 @@ def per_solve(entities: list[int], n_problems: int, seed: int) -> dict[int, dict
         solvers = {n: make_solver(n) for n in SOLVERS}
         rng = np.random.default_rng(seed + E)
         times: dict[str, list[float]] = {n: [] for n in SOLVERS}
+        integral = []
         for s, cs, rs, gold in probs:
             for n in SOLVERS:
                 solvers[n].solve(s, cs, rs, gold)
             cs2, rs2 = cs + rng.normal(size=cs.shape), rs + rng.normal(size=rs.shape)
             for n in SOLVERS:
                 t0 = time.perf_counter()
-                solvers[n].solve(s, cs2, rs2, gold)
+                sol = solvers[n].solve(s, cs2, rs2, gold)
                 times[n].append(time.perf_counter() - t0)
+                if n == "lp":
+                    integral.append(sol.integral)
         out[E] = {n: 1000 * statistics.median(v) for n, v in times.items()}
-        print(f"E={E:>2}: " + "  ".join(f"{n} {ms:7.2f} ms" for n, ms in out[E].items()), flush=True)
+        out[E] |= {f"{n}_mean": 1000 * statistics.fmean(v) for n, v in times.items()}
+        out[E] |= {f"{n}_p90": 1000 * float(np.percentile(v, 90)) for n, v in times.items()}
+        out[E]["lp_integral"] = float(np.mean(integral))
+        out[E]["problems"] = len(probs)
+        print(f"E={E:>2}: " + "  ".join(f"{n} {out[E][n]:7.2f} ms (mean {out[E][n + '_mean']:7.1f})" for n in SOLVERS)
+              + f"  LP integral {out[E]['lp_integral']:.2f}", flush=True)  # fmt: skip
+        if done is not None:
+            done(E, out[E])
     return out
 
 
@@ -159,17 +177,41 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=None)
     ap.add_argument("--plot", default=None)
+    ap.add_argument("--replot", nargs="*", default=None, metavar="JSON",
+                    help="only draw --plot from reports written before (their per-solve and training figures)")
     ap.add_argument("--solve-E", type=int, nargs="*", default=[3, 5, 7, 10, 15, 20])
     ap.add_argument("--train-E", type=int, nargs="*", default=[3, 7, 15])
     ap.add_argument("--train-N", type=int, nargs="*", default=[300, 600, 1200, 2400])
     ap.add_argument("--problems", type=int, default=150)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
-    solve = per_solve(args.solve_E, args.problems, args.seed) if args.solve_E else {}
+    if args.replot is not None:
+        solve_r: dict[int, dict[str, float]] = {}
+        runs_r: list[dict] = []
+        for f in args.replot:
+            old = json.loads(Path(f).read_text())
+            solve_r |= {int(E): v for E, v in old.get("per_solve_median_ms", {}).items()}
+            runs_r += old.get("training", [])
+        plot(solve_r, runs_r, Path(args.plot or "scaling.png"))
+        return
+    report: dict = {"per_solve_median_ms": {}, "training": [], "profile": {}}
+
+    def save() -> None:  # after every measurement: a long run that is stopped keeps what it measured
+        if args.out:
+            atomic_write_json(args.out, report)
+
+    def solved(E: int, figures: dict[str, float]) -> None:
+        report["per_solve_median_ms"][str(E)] = figures
+        save()
+
+    solve = per_solve(args.solve_E, args.problems, args.seed, solved) if args.solve_E else {}
+    Es = sorted(solve)
+    report["slope_E"] = slope(Es, [solve[E]["lp"] for E in Es]) if Es else float("nan")
     cache = PROJECT_ROOT / ".cache"
-    runs = []
+    runs = report["training"]
     prof = Path(tempfile.gettempdir()) / "lsp_scaling.prof"
     prof.unlink(missing_ok=True)
+    smallest = min(args.train_E) if args.train_E else 0
     for E in args.train_E:
         for N in args.train_N:
             r = epoch_time(E, N, cache)
@@ -177,28 +219,20 @@ def main() -> None:
             print(f"train E={E:>2} (mean {r['objects_mean']:.1f} objects) N={r['N']:>5}: {r['epoch_seconds']:7.1f} s "
                   f"an epoch, {r['seconds_per_1000']:6.1f} s per 1000 descriptions, LP integral "
                   f"{r['integral_rate']:.2f}", flush=True)  # fmt: skip
-    middle = {"E": args.train_E[len(args.train_E) // 2], "N": args.train_N[len(args.train_N) // 2]}
+            by_n = sorted((r for r in runs if r["E"] == smallest), key=lambda r: r["N"])
+            report["slope_N"] = slope([r["N"] for r in by_n], [r["epoch_seconds"] for r in by_n])
+            save()
     if runs:  # the profile is its own run: cProfile slows what it watches
+        middle = {"E": args.train_E[len(args.train_E) // 2], "N": args.train_N[len(args.train_N) // 2]}
         epoch_time(middle["E"], middle["N"], cache, prof)
-    smallest = min(args.train_E)
-    by_n = sorted((r for r in runs if r["E"] == smallest), key=lambda r: r["N"])
-    Es = sorted(solve)
-    report = {
-        "per_solve_median_ms": {str(E): v for E, v in solve.items()},
-        "training": runs,
-        "slope_N": slope([r["N"] for r in by_n], [r["epoch_seconds"] for r in by_n]),
-        "slope_E": slope(Es, [solve[E]["lp"] for E in Es]) if Es else float("nan"),
-        "profile": profile_parts(prof) if prof.is_file() else {},
-        "profiled_run": middle,
-    }
-    print(f"slope_N {report['slope_N']:.2f} (epoch time against N at E={smallest}); slope_E {report['slope_E']:.2f} "
-          f"(lp per-solve time against E)")  # fmt: skip
+        report["profile"], report["profiled_run"] = profile_parts(prof), middle
+    print(f"slope_N {report.get('slope_N', float('nan')):.2f} (epoch time against N at E={smallest}); "
+          f"slope_E {report['slope_E']:.2f} (lp per-solve time against E)")  # fmt: skip
     for name, sec in report["profile"].items():
         print(f"  {name:<32} {sec:7.1f} s")
     if args.plot:
         plot(solve, runs, Path(args.plot))
-    if args.out:
-        atomic_write_json(args.out, report)
+    save()
 
 
 if __name__ == "__main__":

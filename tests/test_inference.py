@@ -1,6 +1,7 @@
 """LP vs MILP vs brute-force enumeration of knowledge bases, on small random problems (infeasible ones too)."""
 
 import itertools
+import zlib
 
 import numpy as np
 import pytest
@@ -53,7 +54,7 @@ def brute_force(graph, E, cats, rels, cs, rs, kind, gold, reading):  # type: ign
 @pytest.mark.parametrize("text", STATEMENTS)
 @pytest.mark.parametrize("reading", ["literal", "relational"])
 def test_lp_milp_and_enumeration_agree(text, reading):
-    rng = np.random.default_rng(abs(hash((text, reading))) % 2**32)
+    rng = np.random.default_rng(zlib.crc32(f"{text}|{reading}".encode()))  # the same draws in every process
     graph = compile_graph(from_string(text))
     E = 2 if len(graph.relations) > 1 or len(graph.categories) > 2 else 3
     solvers = {name: make_solver(name) for name in ("lp", "highs", "milp", "cvxpy")}
@@ -109,11 +110,16 @@ def test_bad_gold_shape_is_named():
 
 
 @pytest.mark.parametrize("reading", ["literal", "relational"])
-def test_branch_and_bound_matches_the_mip_solver_on_fractional_relaxations(reading):
+@pytest.mark.parametrize("search_seconds", [None, 0.0])
+def test_branch_and_bound_matches_the_mip_solver_on_fractional_relaxations(reading, search_seconds, monkeypatch):
     """The exact fallback of the LP path, on the problems where it is needed: those whose LP optimum is not
-    integral (found by solving the relaxation with HiGHS and keeping the fractional ones)."""
+    integral (found by solving the relaxation with HiGHS and keeping the fractional ones); with no time for the
+    depth-first search, HiGHS's MIP solver must answer the same."""
+    from lsp_torch.inference import solve
     from lsp_torch.inference.solve import _branch_and_bound, _milp_scipy
 
+    if search_seconds is not None:
+        monkeypatch.setattr(solve, "BNB_MAX_SECONDS", search_seconds)
     rng = np.random.default_rng(7)
     highs = make_solver("highs")
     fractional = 0

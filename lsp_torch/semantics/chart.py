@@ -26,6 +26,11 @@ __all__ = ["Parse", "ChartParser", "SKIP", "DEFAULT_RULES", "entry_type"]
 SKIP = "skip"
 BARE = "bare"  # the unary rule N => NP
 DEFAULT_RULES = ("forward_application", "backward_application")
+#: Meanings of combinations already built, shared by every parser of the process (terms are immutable and a
+#: rule's meaning depends on nothing else): re-parsing under new weights, or the next fold's parser in the same
+#: worker, rebuilds nothing it has seen.
+_MEANINGS: dict[tuple, Term] = {}
+MEANINGS_MAX = 500_000
 
 
 @dataclass(frozen=True)
@@ -115,9 +120,6 @@ class ChartParser:
         self.beam = beam
         self._keep: Callable[[Category, Term], bool] | None = None
         self._bare_bonus = 0.0
-        # Meanings of combinations already built (terms are immutable), shared by every parse of this parser:
-        # re-parsing a training set under new weights rebuilds nothing.
-        self._memo: dict[tuple, Term] = {}
         self._combos: dict[tuple[str, str], tuple[tuple[Rule, Category], ...]] = {}
         self._pairs: dict[tuple[tuple[str, ...], tuple[str, ...]], list[tuple]] = {}
 
@@ -147,8 +149,8 @@ class ChartParser:
         groups: dict[tuple[int, int], dict[str, _Group]] = {}
         rule_bonus = {r.name: w.get(f"rule:{r.name}", 0.0) for r in self.rules}
         self._bare_bonus = w.get(f"rule:{BARE}", 0.0)
-        if len(self._memo) > 500_000:
-            self._memo.clear()
+        if len(_MEANINGS) > MEANINGS_MAX:
+            _MEANINGS.clear()
         for i, tok in enumerate(tokens):
             items = [
                 _Item(e.category, e.term, w.get(f"lex:{e.id}", 0.0) + w.get(entry_type(e), 0.0), "lex", entry=e,
@@ -240,7 +242,7 @@ class ChartParser:
         seen: set[tuple[str, Term]] = set()
         per_category: dict[str, int] = {}
         out: list[_Item] = []
-        beam, memo, keep = self.beam, self._memo, self._keep
+        beam, memo, keep = self.beam, _MEANINGS, self._keep
         pop, push = heapq.heappop, heapq.heappush
         while heap:
             neg, _, _, _, cube, a, b = pop(heap)
