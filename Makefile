@@ -71,7 +71,7 @@ browser:
 	  else echo "browser tests need /usr/bin/chromium and /usr/bin/chromedriver (Debian: chromium chromium-driver)"; fi; \
 	fi
 
-test: setup browser
+test: setup browser lint
 	$(PY) -m pytest
 
 test-fast: setup

@@ -66,6 +66,12 @@ def model_settings(cfg: DictConfig) -> ModelSettings:
     )
 
 
+def block_powers(cfg: DictConfig) -> dict[str, float] | None:
+    """``model.block_power``: how the feature normaliser scales each category feature block."""
+    bp = cfg.model.get("block_power")
+    return {str(k): float(v) for k, v in bp.items()} if bp else None
+
+
 def trainer_settings(cfg: DictConfig) -> TrainerSettings:
     t = cfg.trainer
     return TrainerSettings(
@@ -124,8 +130,7 @@ def _build_model(cfg: DictConfig, corpus: Corpus, fold: Fold, perceived: dict[st
     lexicon = induce_lexicon([corpus.examples[i].text for i in fold.train], settings.determiners,
                              float(cfg.parser.min_tag_share), tuple(cfg.parser.noun_categories))  # fmt: skip
     train_scenes = sorted({corpus.examples[i].scene_id for i in fold.train})
-    powers = dict(OmegaConf.to_container(cfg.model.block_power)) if cfg.model.get("block_power") else None
-    normalizer = FeatureNormalizer.fit([perceived[s].features for s in train_scenes], powers)  # type: ignore[arg-type]
+    normalizer = FeatureNormalizer.fit([perceived[s].features for s in train_scenes], block_powers(cfg))
     any_scene = next(iter(perceived.values())).features
     return LSPModel(
         lexicon,

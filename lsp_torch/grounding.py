@@ -152,8 +152,7 @@ def ground(model: LSPModel, features: SceneFeatures, text: str, margin: float = 
         out.ambiguous, out.question = True, f"I cannot tell what \u201c{text}\u201d refers to here; which one is it?"
         return out
     graph = d.candidate.graph
-    root = d.solution.root(d.structure) > 0.5
-    chosen = np.flatnonzero(root)
+    chosen = d.referents
     out.segment = int(chosen[0]) if len(chosen) == 1 else None
     out.box = tuple(boxes[out.segment]) if out.segment is not None and boxes else None  # type: ignore[assignment]
     out.parse, out.relaxed = str(d.candidate.parse.term), d.relaxed

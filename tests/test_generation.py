@@ -81,7 +81,10 @@ def test_generation_task_writes_table3(trained, small_corpus, gold_lexicon_path)
                    for t in report["tuned"][v])  # fmt: skip
     for row in report["table3"].values():
         assert set(row) >= {"adjectives", "nouns", "relations", "nouns_relations", "unique", "dice"}
-        assert all(0.0 <= v <= 1.0 for v in row.values())
+    for v in ("lsp_det", "lsp", "incremental"):  # each row aggregates its model's descriptions, weighted by use
+        ds = [d for d in report["descriptions"] if d["model"] == v]
+        unique = sum(d["examples"] for d in ds if d["unique"]) / sum(d["examples"] for d in ds)
+        assert report["table3"][v]["unique"] == pytest.approx(unique), v
     assert report["table3"]["incremental"]["relations"] == 1.0  # the annotation's own relations
     assert report["examples"] == 48
     models = {d["model"] for d in report["descriptions"]}

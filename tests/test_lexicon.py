@@ -49,10 +49,11 @@ def test_lemmas_name_predicates_and_unseen_forms_fall_back_to_lemma():
 
 
 def test_rare_tags_are_dropped():
-    texts = ["green ball"] * 9 + ["Green Book"]  # the tagger may call "green" a proper noun once
-    lex = induce_lexicon(texts, min_tag_share=0.2)
-    cats = {str(e.category) for e in lex.lookup(tokenize("green")[0])}
-    assert "(N\\N)/NP" not in cats or "green-rel" in lex.relations
+    texts = ["the green one"] * 9 + ["I like the green of the ball"]  # "green" an adjective 9 times, a noun once
+    sources = {share: {e.source for e in induce_lexicon(texts, min_tag_share=share).entries["green"]}
+               for share in (0.0, 0.2)}  # fmt: skip
+    assert sources[0.0] == {"ADJ", "NOUN"}  # the tagger saw both, so the test can tell kept from dropped
+    assert sources[0.2] == {"ADJ"}
 
 
 def test_json_round_trip():

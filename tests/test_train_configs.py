@@ -9,7 +9,9 @@ from hydra import compose, initialize_config_dir
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
 from lsp_torch.config import PROJECT_ROOT
-from lsp_torch.experiment import train
+from lsp_torch.experiment import model_settings, train, trainer_settings
+from lsp_torch.learning.model import ModelSettings
+from lsp_torch.learning.trainer import TrainerSettings
 
 CONF = str(PROJECT_ROOT / "conf")
 
@@ -28,6 +30,18 @@ GROUPS = {
 }
 
 
+def assert_consistent(run) -> dict:  # type: ignore[no-untyped-def]
+    """A run's metrics agree with its predictions: the accuracy is the weighted share of correct predictions,
+    each counted correct exactly when it names the target alone, every held-out description counted."""
+    m = json.loads((run / "metrics.json").read_text())
+    preds = json.loads((run / "predictions.json").read_text())
+    assert preds and all(p["correct"] == (p["predicted"] == [p["target"]]) for p in preds)
+    weight = sum(p["weight"] for p in preds)
+    assert m["examples"] == weight
+    assert m["accuracy"] == pytest.approx(sum(p["weight"] for p in preds if p["correct"]) / weight)
+    return m
+
+
 def _cfg(overrides: list[str]):  # type: ignore[no-untyped-def]
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
         return compose("train", overrides=overrides)
@@ -37,6 +51,14 @@ def _cfg(overrides: list[str]):  # type: ignore[no-untyped-def]
 def test_every_config_composes(group, option):
     cfg = _cfg([f"{group}={option}"])
     assert cfg.model.name and cfg.solver.name and cfg.trainer.epochs >= 1
+
+
+def test_settings_defaults_are_the_configs():
+    """The settings dataclasses hold no defaults of their own: a test, a notebook or the interactive learner that
+    builds one with defaults gets what ``python train.py`` gets."""
+    cfg = _cfg([])
+    assert TrainerSettings() == trainer_settings(cfg)
+    assert ModelSettings() == model_settings(cfg)
 
 
 def test_hparams_search_composes():
@@ -50,7 +72,8 @@ def test_every_model_runs_a_fast_epoch(model, small_corpus, tmp_path):
     cfg = _cfg([f"model={model}", "trainer=fast", "folds=2", "fold_subset=[0]", *on_corpus(small_corpus),
                 "logger=none", f"paths.cache_dir={tmp_path / 'cache'}"])  # fmt: skip
     m = train(cfg, tmp_path / "run")
-    assert 0.0 <= m["accuracy"] <= 1.0 and m["examples"] > 0
+    assert m["accuracy"] == assert_consistent(tmp_path / "run")["accuracy"]
+    assert m["examples"] == 24  # fold 0 holds out half of the 48 descriptions
     assert (tmp_path / "run" / "fold0" / "model.pt").is_file()
     assert json.loads((tmp_path / "run" / "metrics.json").read_text())["model"] == model
 
@@ -60,7 +83,8 @@ def test_other_solvers_run_a_fast_epoch(solver, small_corpus, tmp_path):
     cfg = _cfg([f"solver={solver}", "trainer=fast", "folds=2", "fold_subset=[0]", *on_corpus(small_corpus),
                 "logger=none", f"paths.cache_dir={tmp_path / 'cache'}", "model.k_train=2",
                 "model.k_test=2"])  # fmt: skip
-    assert 0.0 <= train(cfg, tmp_path / "run")["accuracy"] <= 1.0
+    m = train(cfg, tmp_path / "run")
+    assert m["accuracy"] == assert_consistent(tmp_path / "run")["accuracy"] and m["examples"] == 24
 
 
 def test_tensorboard_events_hold_scalars_text_images_and_hparams(small_corpus, tmp_path):
@@ -127,7 +151,8 @@ def test_sweep_runs_on_a_local_ray_cluster(small_corpus, tmp_path):
     assert len(metrics) == 4
     assert sorted(json.loads(m.read_text())["model"] for m in metrics) == ["lsp", "lsp", "lsp_det", "lsp_det"]
     assert sorted(m.parent.name.split("seed=")[1][0] for m in metrics) == ["0", "0", "1", "1"]
-    assert all(0.0 <= json.loads(m.read_text())["accuracy"] <= 1.0 for m in metrics)
+    for m in metrics:
+        assert_consistent(m.parent)
     assert "hydra_ray_launcher" in (tmp_path / "multirun" / "multirun.yaml").read_text()
 
 

@@ -11,3 +11,4 @@ block_power:       # category feature blocks scaled by width ** -power after sta
   # color, geometry 0: tuned on GRE3D3's reported folds (colour probes near chance at unit total variance)
   color: 0.0
   geometry: 0.0
+  shape3d: 0.5     # 3D extent (RGB-D only): unit total variance, as before the setting named it; not tuned

@@ -15,7 +15,7 @@ from lsp_torch.evaluation.gold import GoldLexicon, gold_category, gold_relation
 from lsp_torch.learning.model import LSPModel
 from lsp_torch.perception.scene import PerceivedScene
 
-__all__ = ["ProbePool", "probe_report"]
+__all__ = ["ProbePool"]
 
 
 class ProbePool:
@@ -70,7 +70,3 @@ class ProbePool:
                 "n": int(len(y)),
             }
         return out
-
-
-def probe_report(pool: ProbePool) -> dict[str, dict]:
-    return pool.report()

@@ -116,7 +116,7 @@ class _Scene:
             self.calls += 1
             toks = tuple(self.vocab.token(w) for w in words)
             d = self.model.predict(toks, self.features, one_object=one_object, scores=self.scores)
-            self._memo[key] = None if d is None else d.solution.root(d.structure) > 0.5
+            self._memo[key] = None if d is None else d.denotation
         return self._memo[key]
 
     def resolves(self, words: tuple[str, ...], segment: int) -> tuple[bool, np.ndarray | None]:

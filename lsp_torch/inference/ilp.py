@@ -27,11 +27,9 @@ from enum import StrEnum
 import numpy as np
 import scipy.sparse as sp
 
-from lsp_torch.semantics.graph import EvalGraph
+from lsp_torch.semantics.graph import READINGS, EvalGraph
 
 __all__ = ["ProblemKind", "LPStructure", "build_structure", "structure_key", "READINGS"]
-
-READINGS = ("literal", "relational", "soft")
 
 
 class ProblemKind(StrEnum):
@@ -192,9 +190,6 @@ def build_structure(
         for n in graph.nodes:
             if n.op == "exists" and graph.nodes[n.children[0]].mark == "the":
                 relational_children.add(n.children[0])
-    # Nodes whose denotation holds at most one segment, in every 0/1 solution: under them an existential has
-    # at most one witness per referent.
-    single = {i for i, n in enumerate(graph.nodes) if n.mark == "a" or (n.mark == "the" and reading != "soft")}
 
     def relation_var(n_rels: tuple[tuple[str, bool], ...], e1: int, e2: int, u_cache: dict) -> int:
         if len(n_rels) == 1:
@@ -241,8 +236,6 @@ def build_structure(
                 ineq.add([(int(d[e1]), 1.0)] + [(w, -1.0) for w in ws], 0.0)
                 if n.children[0] in relational_children and ws:
                     ineq.add([(w, 1.0) for w in ws], 1.0)
-                if n.children[0] in single and ws:  # at most one landmark: d is the sum of the w's, not only ≥ each
-                    ineq.add([(w, 1.0) for w in ws] + [(int(d[e1]), -1.0)], 0.0)
         else:
             raise ValueError(f"unknown node op {n.op!r}")
         if n.mark == "the" and i not in relational_children:

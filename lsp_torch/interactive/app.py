@@ -34,7 +34,7 @@ from lsp_torch.data.corpus import Track
 from lsp_torch.data.folds import make_folds
 from lsp_torch.data.interactions import InteractionLog, load_interactions
 from lsp_torch.evaluation.generation import generation_settings
-from lsp_torch.experiment import fold_model_path, model_settings
+from lsp_torch.experiment import block_powers, fold_model_path, model_settings
 from lsp_torch.grounding import GroundingError
 from lsp_torch.interactive.learner import OnlineLearner, OnlineSettings, Taught, empty_model
 from lsp_torch.interactive.sources import SceneSource, corpus_source, image_folder_source, rgbd_folder_source
@@ -308,7 +308,7 @@ def _start_model(cfg: DictConfig, source: SceneSource) -> tuple[LSPModel, list[s
         fold = make_folds(corpus, run_cfg.split, int(run_cfg.folds), int(run_cfg.seed))[int(cfg.fold)]
         return LSPModel.from_state_dict(blob["model"], cfg.solver.name), [corpus.examples[i].text for i in fold.train]
     feats = [source.get(i).perceived.features for i in range(min(len(source), 50))]
-    norm = FeatureNormalizer.fit(feats)
+    norm = FeatureNormalizer.fit(feats, block_powers(cfg))
     d_cat, d_rel = int(feats[0].cat.shape[1]), int(feats[0].rel.shape[2])
     return empty_model(model_settings(cfg), norm, d_cat, d_rel, cfg.solver.name), []
 

@@ -27,7 +27,7 @@ from lsp_torch.io import atomic_torch_save
 from lsp_torch.learning.data import Instance
 from lsp_torch.learning.model import LSPModel, ModelSettings
 from lsp_torch.learning.normalizer import FeatureNormalizer
-from lsp_torch.learning.trainer import hinge_terms
+from lsp_torch.learning.trainer import subgradient_step
 from lsp_torch.perception.features import SceneFeatures
 from lsp_torch.semantics.lexicon import NOUN_CATEGORIES, induce_lexicon
 from lsp_torch.semantics.tokens import tokenize_many
@@ -234,20 +234,11 @@ class OnlineLearner:
             picks = [self.replay[i] for i in self._rng.choice(len(self.replay), size=k, replace=False)] if k else []
             batch = [inst, *picks]
             with self.lock:
-                optimizer.zero_grad()
-                losses = []
-                for b in batch:
-                    cat, rel = model.scene_scores(self.features(b.scene_id))
-                    cands = model.candidates(b.tokens, model.settings.k_train)
-                    h = hinge_terms(model, b, cands, cat, rel, stats)
-                    if h is not None:
-                        losses.append(h)
-                if not losses:
-                    break
-                l2 = sum((w**2).sum() for w in model.l2_weights())
-                loss = torch.stack(losses).mean() + 0.5 * self.settings.l2 * l2
-                loss.backward()
-                optimizer.step()
+                step = subgradient_step(model, optimizer, batch,
+                                        lambda b: model.candidates(b.tokens, model.settings.k_train),
+                                        self.features, self.settings.l2, stats)  # fmt: skip
+            if not step.terms:
+                break
 
     # ---------------------------------------------------------------- reads
     def describe(self, scene: str, segment: int) -> Description | None:
@@ -271,7 +262,7 @@ class OnlineLearner:
             d = self.model.predict(tokenize_many([text])[0], self.features(scene))
             if d is None:
                 return []
-            return np.flatnonzero(d.solution.root(d.structure) > 0.5).tolist()
+            return d.referents
 
     def checksum(self) -> float:
         with self.lock:

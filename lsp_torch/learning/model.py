@@ -32,7 +32,8 @@ UPOS = ("ADJ", "ADP", "ADV", "AUX", "CCONJ", "DET", "INTJ", "NOUN", "NUM", "PART
 
 @dataclass(frozen=True)
 class ModelSettings:
-    """What distinguishes model variants (``conf/model``): determiners, their reading, search sizes."""
+    """What distinguishes model variants (``conf/model``, ``conf/parser``): determiners, their reading, search
+    sizes (the defaults are conf's, held equal by a test)."""
 
     determiners: str = "lsp_det"  # "lsp" (λf.f) or "lsp_det" (presuppositions)
     reading: str = "literal"  # "literal" | "relational" | "soft"
@@ -64,6 +65,16 @@ class Decision:
     rel_slots: tuple[str, ...]
     total: float  # parse score + LP objective
     relaxed: bool = False  # presuppositions were dropped because no parse could meet them
+
+    @property
+    def denotation(self) -> np.ndarray:
+        """Bool ``[E]``: the segments the root denotes (the solution is 0/1)."""
+        return self.solution.root(self.structure) > 0.5
+
+    @property
+    def referents(self) -> list[int]:
+        """The indices of the segments the root denotes."""
+        return np.flatnonzero(self.denotation).tolist()
 
 
 def _free_value(cat_slots: np.ndarray, rel_slots: np.ndarray) -> float:

@@ -33,9 +33,12 @@ class FeatureNormalizer:
         rel = torch.cat([s.rel[~torch.eye(s.num_segments, dtype=torch.bool)] for s in scenes])
         cat_mean, cat_std = cat.mean(0), cat.std(0).clamp_min(eps)
         scale = 1.0 / cat_std
-        powers = block_power or {}
-        for name, block in scenes[0].cat_blocks.items():
-            scale[block] /= (block.stop - block.start) ** float(powers.get(name, 0.5))
+        blocks = scenes[0].cat_blocks
+        missing = sorted(set(blocks) - set(block_power or {}))
+        if block_power is not None and missing:
+            raise ValueError(f"model.block_power gives no power for the feature blocks {missing}")
+        for name, block in blocks.items():  # without powers each block has unit total variance
+            scale[block] /= (block.stop - block.start) ** (0.5 if block_power is None else float(block_power[name]))
         live = cat.std(0) > eps  # constant dimensions carry nothing
         scale = torch.where(live, scale, torch.zeros_like(scale))
         if rel.shape[0] < 2:  # scenes of one segment: no pairs to scale by, so relation features carry nothing

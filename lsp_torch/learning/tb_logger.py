@@ -78,7 +78,7 @@ class TensorBoardLogger:
             if scene is None or path is None:
                 continue
             d = model.predict(inst.tokens, scene.features)
-            pred = np.flatnonzero(d.solution.root(d.structure) > 0.5).tolist() if d is not None else []
+            pred = d.referents if d is not None else []
             img = draw_denotation(read_image(path), scene, pred, inst.target)
             self.writer.add_image(f"denotation/{n}_{inst.scene_id}", img, step, dataformats="HWC")
             self.writer.add_text(

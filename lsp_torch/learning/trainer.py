@@ -16,8 +16,9 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 import torch
@@ -30,7 +31,7 @@ from lsp_torch.learning.data import Instance
 from lsp_torch.learning.model import Candidate, LSPModel
 from lsp_torch.perception.features import SceneFeatures
 
-__all__ = ["TrainerSettings", "Trainer", "EpochLogger", "evaluate_instances", "hinge_terms"]
+__all__ = ["TrainerSettings", "Trainer", "EpochLogger", "Step", "evaluate_instances", "hinge_terms", "subgradient_step"]
 
 log = logging.getLogger(__name__)
 CHECKPOINT = "checkpoint.pt"
@@ -38,18 +39,18 @@ CHECKPOINT = "checkpoint.pt"
 
 @dataclass(frozen=True)
 class TrainerSettings:
-    """``conf/trainer``."""
+    """``conf/trainer`` (the defaults are conf's, held equal by a test)."""
 
-    epochs: int = 8
+    epochs: int = 4
     batch_size: int = 16
     lr: float = 0.1
-    l2: float = 1e-3
+    l2: float = 0.3
     optimizer: str = "adagrad"  # "sgd" | "adagrad" | "adam"
     reparse_every: int = 1  # re-run the chart with the current parse weights every n epochs
     seed: int = 0
     progress: bool = True
     eval_every: int = 1
-    eval_train_limit: int = 0  # training accuracy on at most this many instances (0: all)
+    eval_train_limit: int = 100  # training accuracy on at most this many instances (0: all)
     average: bool = False  # evaluate and keep the running average of the parameters over all steps
 
 
@@ -96,6 +97,51 @@ def hinge_terms(
     return torch.clamp(f_loss + delta - f_gold, min=0.0)
 
 
+def _cached(cands: dict[tuple, list[Candidate]], inst: Instance) -> list[Candidate]:
+    """The candidates charted for this instance's utterance at the start of the epoch."""
+    return cands[tuple(t.text for t in inst.tokens)]
+
+
+class Step(NamedTuple):
+    """What one subgradient step saw: the batch's weighted mean hinge, its total weight, and how many of its
+    instances had a hinge term (the others had no parse or no feasible gold explanation)."""
+
+    hinge: float
+    weight: float
+    terms: int
+
+
+def subgradient_step(
+    model: LSPModel,
+    optimizer: torch.optim.Optimizer,
+    batch: Sequence[Instance],
+    candidates: Callable[[Instance], list[Candidate]],
+    features: Callable[[str], SceneFeatures],
+    l2: float,
+    stats: dict[str, Any],
+) -> Step:
+    """One minibatch step: the instance-weighted mean structured hinge plus ``λ/2 ‖θ‖²``, differentiated by
+    autograd (the L2 step is taken even when no instance has a hinge term). Used by batch training and by the
+    interactive learner alike."""
+    optimizer.zero_grad()
+    scores: dict[str, tuple[torch.Tensor, torch.Tensor]] = {}  # one forward pass per scene of the batch
+    losses = []
+    weight = 0.0
+    for inst in batch:
+        if inst.scene_id not in scores:
+            scores[inst.scene_id] = model.scene_scores(features(inst.scene_id))
+        cat, rel = scores[inst.scene_id]
+        h = hinge_terms(model, inst, candidates(inst), cat, rel, stats)
+        weight += inst.weight
+        if h is not None:
+            losses.append(h * inst.weight)
+    hinge = torch.stack(losses).sum() / max(weight, 1.0) if losses else torch.zeros(())
+    loss = hinge + 0.5 * l2 * sum((w**2).sum() for w in model.l2_weights())
+    loss.backward()
+    optimizer.step()
+    return Step(float(hinge.detach()), weight, len(losses))
+
+
 def evaluate_instances(
     model: LSPModel, instances: Sequence[Instance], features: dict[str, SceneFeatures], stats: dict | None = None
 ) -> dict[str, Any]:
@@ -107,8 +153,7 @@ def evaluate_instances(
         ok = False
         pred: list[int] = []
         if d is not None:
-            root = d.solution.root(d.structure) > 0.5
-            pred = np.flatnonzero(root).tolist()
+            pred = d.referents
             ok = inst.target is not None and pred == [inst.target]
         correct += ok * inst.weight
         total += inst.weight
@@ -227,27 +272,12 @@ class Trainer:
                        disable=not s.progress, leave=False)  # fmt: skip
             for start in bar:
                 batch = [train[i] for i in order[start : start + s.batch_size]]
-                self.optimizer.zero_grad()
-                scores: dict[str, tuple[torch.Tensor, torch.Tensor]] = {}
-                losses = []
-                weight = 0.0
-                for inst in batch:
-                    if inst.scene_id not in scores:
-                        scores[inst.scene_id] = model.scene_scores(features[inst.scene_id])
-                    cat, rel = scores[inst.scene_id]
-                    h = hinge_terms(model, inst, cands[tuple(t.text for t in inst.tokens)], cat, rel, stats)
-                    weight += inst.weight
-                    if h is not None:
-                        losses.append(h * inst.weight)
-                hinge = torch.stack(losses).sum() / max(weight, 1.0) if losses else torch.zeros(())
-                l2 = sum((w**2).sum() for w in model.l2_weights())
-                loss = hinge + 0.5 * s.l2 * l2
-                loss.backward()
-                self.optimizer.step()
+                step = subgradient_step(model, self.optimizer, batch, partial(_cached, cands), features.__getitem__,
+                                        s.l2, stats)  # fmt: skip
                 if s.average:
                     self._accumulate()
-                total_loss += float(hinge.detach()) * weight
-                total_weight += weight
+                total_loss += step.hinge * step.weight
+                total_weight += step.weight
                 bar.set_postfix(hinge=f"{total_loss / max(total_weight, 1):.3f}")
             metrics: dict[str, float] = {
                 "epoch": epoch,

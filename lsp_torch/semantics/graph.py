@@ -6,10 +6,11 @@ and ``exists`` (``{e1 | ∃e2. r(e1,e2) ∧ e2 ∈ child}``). Determiner presupp
 Deterministic evaluation on a boolean knowledge base is a few tensor operations per node and returns the
 denotation, the grounding of each noun phrase's variable and whether each presupposition holds.
 
-Readings of ``the`` (a setting, see the training issue): ``literal`` (the marked set has exactly one element,
-the paper's reading) and ``relational`` (under an existential, every referent is related to exactly one
-element of the marked set: "the ball on the cube" when there are two cubes). The ILP (``inference.ilp``)
-states the same conditions as constraints.
+Readings of ``the`` (``READINGS``, a model setting): ``literal`` (the marked set has exactly one element,
+the paper's reading), ``relational`` (under an existential, every referent is related to exactly one
+element of the marked set: "the ball on the cube" when there are two cubes) and ``soft`` (the literal
+condition, which inference trades against scores at a penalty instead of enforcing: evaluated here as literal).
+The ILP (``inference.ilp``) states the same conditions as constraints.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from lsp_torch.semantics.logic import E, Exists, Lam, Presup, Term, atom_parts, 
 __all__ = ["Node", "EvalGraph", "CompileError", "compile_graph", "BoolKB", "Evaluation", "evaluate",
            "evaluate_choices", "READINGS"]  # fmt: skip
 
-READINGS = ("literal", "relational")
+READINGS = ("literal", "relational", "soft")
 
 
 class CompileError(ValueError):
@@ -61,12 +62,6 @@ class EvalGraph:
     @property
     def marked(self) -> tuple[int, ...]:
         return tuple(i for i, n in enumerate(self.nodes) if n.mark is not None)
-
-    def parent_of(self, index: int) -> int | None:
-        for i, n in enumerate(self.nodes):
-            if index in n.children:
-                return i
-        return None
 
     def variables(self) -> tuple[str, ...]:
         """Variables from the root down, depth first."""

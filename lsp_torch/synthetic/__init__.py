@@ -1,1 +1,1 @@
-"""A seeded generator of RGB-D tabletop corpora in the project's corpus layout (issue 3)."""
+"""A seeded generator of RGB-D tabletop corpora in the project's corpus layout."""

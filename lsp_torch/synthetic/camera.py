@@ -56,9 +56,6 @@ class Camera:
         """``[..., 3]`` world points in camera coordinates."""
         return (np.asarray(p, float) - self.t) @ self.R.T
 
-    def camera_to_world(self, p: np.ndarray) -> np.ndarray:
-        return np.asarray(p, float) @ self.R + self.t
-
     def project(self, p_cam: np.ndarray) -> np.ndarray:
         """``[..., 2]`` pixel coordinates of camera-frame points."""
         p = np.asarray(p_cam, float)
