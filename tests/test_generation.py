@@ -81,9 +81,9 @@ def test_generation_task_writes_table3(trained, small_corpus, gold_lexicon_path)
                    for t in report["tuned"][v])  # fmt: skip
     for row in report["table3"].values():
         assert set(row) >= {"adjectives", "nouns", "relations", "nouns_relations", "unique", "dice"}
-    for v in ("lsp_det", "lsp", "incremental"):  # each row aggregates its model's descriptions, weighted by use
+    for v in ("lsp_det", "lsp"):  # each row aggregates its model's judged descriptions, weighted by use
         ds = [d for d in report["descriptions"] if d["model"] == v]
-        unique = sum(d["examples"] for d in ds if d["unique"]) / sum(d["examples"] for d in ds)
+        unique = sum(d["examples"] for d in ds if d["judged"]["unique"]) / sum(d["examples"] for d in ds)
         assert report["table3"][v]["unique"] == pytest.approx(unique), v
     assert report["table3"]["incremental"]["relations"] == 1.0  # the annotation's own relations
     assert report["examples"] == 48
