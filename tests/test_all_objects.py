@@ -12,10 +12,10 @@ import pytest
 import torch
 
 from lsp_torch.data.corpus import AnnotatedObject, Corpus, Example, Scene
+from lsp_torch.data.gold import GoldLexicon, gold_category, gold_relation
 from lsp_torch.evaluation.all_objects import SurfaceForms, describe_all, target_of
 from lsp_torch.evaluation.baselines import SceneClassifier
 from lsp_torch.evaluation.denotation import _AllObjects
-from lsp_torch.evaluation.gold import GoldLexicon, gold_category, gold_relation
 from lsp_torch.learning.data import Instance
 from lsp_torch.learning.normalizer import FeatureNormalizer
 from lsp_torch.perception.features import SceneFeatures

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from lsp_torch.evaluation.gold import GoldLexicon
+from lsp_torch.data.gold import GoldLexicon
 from lsp_torch.evaluation.judge import aggregate, dice, judge, miss, split_description
 from lsp_torch.generation.incremental import describe_annotated, incremental_algorithm, relational_incremental
 from lsp_torch.generation.language_model import END, START, UNK, BigramLM

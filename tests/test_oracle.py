@@ -6,7 +6,7 @@ import pytest
 
 from lsp_torch.config import PROJECT_ROOT
 from lsp_torch.data import Corpus
-from lsp_torch.evaluation.gold import GoldLexicon, gold_category, gold_relation
+from lsp_torch.data.gold import GoldLexicon, gold_category, gold_relation
 from lsp_torch.evaluation.oracle import oracle_check
 
 

@@ -14,8 +14,8 @@ from hydra import compose, initialize_config_dir
 
 from lsp_torch.config import PROJECT_ROOT, corpus_from_cfg, data_root, gold_lexicon_path
 from lsp_torch.data.corpus import CorpusError, load_corpus
+from lsp_torch.data.gold import GoldLexicon, gold_relation
 from lsp_torch.evaluation.generation import generation_task
-from lsp_torch.evaluation.gold import GoldLexicon, gold_relation
 from lsp_torch.evaluation.oracle import oracle_check
 from lsp_torch.evaluation.perception_report import perception_report
 from lsp_torch.perception.boxes import match_boxes

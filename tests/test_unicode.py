@@ -45,7 +45,7 @@ def test_lexicon_of_non_ascii_words_round_trips() -> None:
 def test_oracle_reads_a_latin1_corpus_with_non_ascii_words(tmp_path: Path, gre3d3_root: Path,
                                                             gold_lexicon_path: Path) -> None:  # fmt: skip
     from lsp_torch.data import load_corpus
-    from lsp_torch.evaluation.gold import GoldLexicon
+    from lsp_torch.data.gold import GoldLexicon
 
     text = (gre3d3_root / "descriptions.csv").read_bytes().decode("latin-1").replace("\r", "\n")
     rows = list(csv.reader(io.StringIO(text)))

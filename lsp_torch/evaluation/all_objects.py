@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from lsp_torch.data.corpus import Corpus, Scene
-from lsp_torch.evaluation.gold import gold_relation
+from lsp_torch.data.gold import gold_relation
 
 __all__ = ["SurfaceForms", "Templated", "describe_all", "score_rows", "target_of"]
 

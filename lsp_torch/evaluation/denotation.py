@@ -20,9 +20,9 @@ from omegaconf import DictConfig, OmegaConf
 
 from lsp_torch.config import PROJECT_ROOT, data_root, gold_lexicon_path, resolve_path
 from lsp_torch.data.corpus import Corpus
+from lsp_torch.data.gold import GoldLexicon
 from lsp_torch.evaluation.all_objects import SurfaceForms, Templated, describe_all, score_rows, target_of
 from lsp_torch.evaluation.baselines import PhraseSVM, SceneClassifier, memorise_accuracy, random_accuracy
-from lsp_torch.evaluation.gold import GoldLexicon
 from lsp_torch.evaluation.probes import ProbePool
 from lsp_torch.experiment import check_run, fold_model_path, load_fold_model, prepare, train
 from lsp_torch.learning.data import Instance, make_instances

@@ -24,8 +24,8 @@ from omegaconf import DictConfig, OmegaConf
 
 from lsp_torch.config import gold_lexicon_path, resolve_path
 from lsp_torch.data.corpus import Corpus
+from lsp_torch.data.gold import GoldLexicon
 from lsp_torch.errors import ConfigError
-from lsp_torch.evaluation.gold import GoldLexicon
 from lsp_torch.evaluation.judge import Judgement, aggregate, dice, judge, miss
 from lsp_torch.experiment import load_fold_model, prepare
 from lsp_torch.generation.incremental import describe_annotated

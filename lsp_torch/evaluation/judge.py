@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 import torch
 
 from lsp_torch.data.corpus import Scene
-from lsp_torch.evaluation.gold import GoldLexicon, gold_category, gold_relation
+from lsp_torch.data.gold import GoldLexicon, gold_category, gold_relation
 
 __all__ = ["Judgement", "judge", "miss", "aggregate", "dice", "split_description"]
 

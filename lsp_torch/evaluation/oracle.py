@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import torch
 
 from lsp_torch.data.corpus import Corpus, Example
-from lsp_torch.evaluation.gold import GoldLexicon, gold_kb
+from lsp_torch.data.gold import GoldLexicon, gold_kb
 from lsp_torch.semantics.ccg import PHRASES, Category
 from lsp_torch.semantics.chart import ChartParser
 from lsp_torch.semantics.graph import BoolKB, CompileError, compile_graph, evaluate, evaluate_choices

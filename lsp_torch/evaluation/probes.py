@@ -11,7 +11,7 @@ import torch
 from sklearn.metrics import roc_auc_score
 
 from lsp_torch.data.corpus import Scene
-from lsp_torch.evaluation.gold import GoldLexicon, gold_category, gold_relation
+from lsp_torch.data.gold import GoldLexicon, gold_category, gold_relation
 from lsp_torch.learning.model import LSPModel
 from lsp_torch.perception.scene import PerceivedScene
 

@@ -7,8 +7,8 @@ from collections.abc import Callable
 from omegaconf import DictConfig, OmegaConf
 
 from lsp_torch.config import corpus_from_cfg, gold_lexicon_path, perceiver_from_cfg
+from lsp_torch.data.gold import GoldLexicon
 from lsp_torch.errors import ConfigError
-from lsp_torch.evaluation.gold import GoldLexicon
 from lsp_torch.evaluation.oracle import oracle_check
 from lsp_torch.evaluation.perception_report import perception_report
 from lsp_torch.evaluation.seeds import over_seeds

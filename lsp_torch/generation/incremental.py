@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lsp_torch.data.corpus import Scene
-from lsp_torch.evaluation.gold import gold_relation
+from lsp_torch.data.gold import gold_relation
 
 __all__ = ["incremental_algorithm", "relational_incremental", "IADescription", "describe_annotated",
            "RELATION_ORDER", "RELATION_WORDS"]  # fmt: skip
