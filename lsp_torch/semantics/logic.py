@@ -16,7 +16,7 @@ from functools import cached_property
 __all__ = [
     "Type", "E", "T", "Fn", "ET", "Term", "Var", "Pred", "App", "Lam", "And", "Exists", "Presup",
     "TypeError_", "simplify", "type_of", "free_vars", "conjuncts", "atom_parts", "normalize",
-    "PRESUPPOSITION_KINDS",
+    "PRESUPPOSITION_KINDS", "to_string", "default_type",
 ]  # fmt: skip
 
 PRESUPPOSITION_KINDS = ("the", "a")
@@ -75,8 +75,6 @@ class Term:
         return out
 
     def __str__(self) -> str:
-        from lsp_torch.semantics.notation import to_string
-
         return to_string(self)
 
     def __repr__(self) -> str:
@@ -357,3 +355,43 @@ def _sort(t: Term, env: tuple[str, ...]) -> Term:
     if isinstance(t, App):
         return App(_sort(t.fn, env), _sort(t.arg, env))
     return t
+
+
+# ---------------------------------------------------------------- the paper's notation, printed
+def default_type(name: str) -> Type:
+    """The type a variable name implies when it carries no annotation."""
+    return ET if name[:1] in ("f", "g", "h") else E
+
+
+def _binder(sym: str, v: Var) -> str:
+    ann = "" if v.type == default_type(v.name) else f":{v.type}"
+    return f"{sym}{v.name}{ann}."
+
+
+def to_string(t: Term) -> str:
+    """The paper's notation for ``t``."""
+    if isinstance(t, Var):
+        return t.name
+    if isinstance(t, Pred):
+        return t.name
+    if isinstance(t, Lam):
+        return _binder("λ", t.var) + to_string(t.body)
+    if isinstance(t, Exists):
+        return _binder("∃", t.var) + to_string(t.body)
+    if isinstance(t, Presup):
+        return f"{t.kind}{{{t.var.name}|{to_string(t.body)}}}"
+    if isinstance(t, And):
+        return " ∧ ".join(f"({to_string(p)})" if isinstance(p, (Lam, Exists, And)) else to_string(p) for p in t.parts)
+    if isinstance(t, App):
+        atom = atom_parts(t)
+        if atom is not None:
+            pred, args = atom
+            return f"{pred.name}({','.join(to_string(a) for a in args)})"
+        args: list[Term] = []
+        fn: Term = t
+        while isinstance(fn, App):
+            args.append(fn.arg)
+            fn = fn.fn
+        head = fn.name if isinstance(fn, (Var, Pred)) else f"({to_string(fn)})"
+        return head + "".join(f"({to_string(a)})" for a in reversed(args))
+    raise TypeError(f"not a term: {t!r}")

@@ -1,4 +1,4 @@
-"""The seed paper's notation for logical forms: printing and reading back.
+"""The seed paper's notation for logical forms: reading it (the printer, ``to_string``, lives with the terms).
 
 ``λx.∃y.orange(x) ∧ mug(x) ∧ on-rel(x,y) ∧ the{y|table(y)}`` — a binder's scope runs to the end of its term,
 ``∧`` binds tighter than binders, ``the{y|φ}`` / ``a{y|φ}`` mark a presupposition on ``{y | φ}``. ASCII works too:
@@ -12,10 +12,8 @@ import re
 import unicodedata
 
 from lsp_torch.semantics.logic import (
-    ET,
     PRESUPPOSITION_KINDS,
     And,
-    App,
     E,
     Exists,
     Fn,
@@ -25,7 +23,8 @@ from lsp_torch.semantics.logic import (
     Term,
     Type,
     Var,
-    atom_parts,
+    default_type,
+    to_string,
 )  # fmt: skip
 
 __all__ = ["to_string", "from_string", "NotationError", "default_type", "predicate_name"]
@@ -49,45 +48,6 @@ def predicate_name(word: str) -> str:
     if name.startswith(("_", "λ")) or name in _RESERVED:
         return "_" + name
     return name
-
-
-def default_type(name: str) -> Type:
-    """The type a variable name implies when it carries no annotation."""
-    return ET if name[:1] in ("f", "g", "h") else E
-
-
-def _binder(sym: str, v: Var) -> str:
-    ann = "" if v.type == default_type(v.name) else f":{v.type}"
-    return f"{sym}{v.name}{ann}."
-
-
-def to_string(t: Term) -> str:
-    """The paper's notation for ``t``."""
-    if isinstance(t, Var):
-        return t.name
-    if isinstance(t, Pred):
-        return t.name
-    if isinstance(t, Lam):
-        return _binder("λ", t.var) + to_string(t.body)
-    if isinstance(t, Exists):
-        return _binder("∃", t.var) + to_string(t.body)
-    if isinstance(t, Presup):
-        return f"{t.kind}{{{t.var.name}|{to_string(t.body)}}}"
-    if isinstance(t, And):
-        return " ∧ ".join(f"({to_string(p)})" if isinstance(p, (Lam, Exists, And)) else to_string(p) for p in t.parts)
-    if isinstance(t, App):
-        atom = atom_parts(t)
-        if atom is not None:
-            pred, args = atom
-            return f"{pred.name}({','.join(to_string(a) for a in args)})"
-        args: list[Term] = []
-        fn: Term = t
-        while isinstance(fn, App):
-            args.append(fn.arg)
-            fn = fn.fn
-        head = fn.name if isinstance(fn, (Var, Pred)) else f"({to_string(fn)})"
-        return head + "".join(f"({to_string(a)})" for a in reversed(args))
-    raise TypeError(f"not a term: {t!r}")
 
 
 # A name starts with a letter of any script or "_" and runs on over ASCII word characters and "-" and over any
