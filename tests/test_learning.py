@@ -6,7 +6,7 @@ import torch
 
 from lsp_torch.inference.ilp import ProblemKind
 from lsp_torch.learning.data import Instance
-from lsp_torch.learning.model import LSPModel, ModelSettings
+from lsp_torch.learning.model import InferenceStats, LSPModel, ModelSettings
 from lsp_torch.learning.normalizer import FeatureNormalizer
 from lsp_torch.learning.trainer import Trainer, TrainerSettings, evaluate_instances, hinge_terms
 from lsp_torch.perception.features import SceneFeatures
@@ -67,7 +67,7 @@ def test_subgradient_matches_finite_differences_of_the_hinge():
 
     def hinge() -> torch.Tensor:
         cat, rel = model.scene_scores(scenes[inst.scene_id])
-        h = hinge_terms(model, inst, cands, cat, rel, {})
+        h = hinge_terms(model, inst, cands, cat, rel, InferenceStats())
         assert h is not None
         return h
 
@@ -111,10 +111,10 @@ def test_unsatisfiable_presupposition_is_relaxed_and_counted():
     assert any(c.graph.marked for c in cands)
     cat, rel = (t.detach().numpy().astype(float) for t in model.scene_scores(scenes[inst.scene_id]))
     two = np.array([True, True, False])  # "the red ball" cannot denote two segments
-    stats: dict = {}
+    stats = InferenceStats()
     ps = np.zeros(len(cands))
     d = model.decide(cands, ps, cat, rel, ProblemKind.GOLD, two, stats)
-    assert d is not None and d.relaxed and stats["relaxed"] == 1 and stats["infeasible"] >= 1
+    assert d is not None and d.relaxed and stats.relaxed == 1 and stats.infeasible >= 1
     assert (d.solution.root(d.structure) == two).all()
 
 

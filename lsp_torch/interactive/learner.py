@@ -16,7 +16,6 @@ import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import torch
@@ -25,7 +24,7 @@ from lsp_torch.generation.search import Description, GenerationSettings, Generat
 from lsp_torch.grounding import Grounding, ground
 from lsp_torch.io import atomic_torch_save
 from lsp_torch.learning.data import Instance
-from lsp_torch.learning.model import LSPModel, ModelSettings
+from lsp_torch.learning.model import InferenceStats, LSPModel, ModelSettings
 from lsp_torch.learning.normalizer import FeatureNormalizer
 from lsp_torch.learning.trainer import subgradient_step
 from lsp_torch.perception.features import SceneFeatures
@@ -228,7 +227,7 @@ class OnlineLearner:
 
     def _steps(self, model: LSPModel, optimizer: torch.optim.Optimizer, inst: Instance) -> None:
         """``online.steps`` subgradient steps on the example with a replay sample of earlier ones."""
-        stats: dict[str, Any] = {}
+        stats = InferenceStats()
         for _ in range(self.settings.steps):
             k = min(self.settings.replay, len(self.replay))
             picks = [self.replay[i] for i in self._rng.choice(len(self.replay), size=k, replace=False)] if k else []

@@ -23,7 +23,7 @@ from lsp_torch.semantics.graph import CompileError, EvalGraph, Node, compile_gra
 from lsp_torch.semantics.lexicon import Lexicon
 from lsp_torch.semantics.tokens import Token
 
-__all__ = ["ModelSettings", "Candidate", "Decision", "LSPModel", "UPOS", "strip_marks"]
+__all__ = ["ModelSettings", "InferenceStats", "Candidate", "Decision", "LSPModel", "UPOS", "strip_marks"]
 
 #: Universal POS tags, for the ``skip:<tag>`` parse features.
 UPOS = ("ADJ", "ADP", "ADV", "AUX", "CCONJ", "DET", "INTJ", "NOUN", "NUM", "PART", "PRON", "PROPN", "PUNCT",
@@ -44,6 +44,32 @@ class ModelSettings:
     beam: int = 12
     rules: tuple[str, ...] = ("forward_application", "backward_application")
     init_weights: dict[str, float] = field(default_factory=lambda: {SKIP: -1.0})
+
+
+@dataclass
+class InferenceStats:
+    """What the solves of an epoch (or any run of decisions) came to: counted by ``decide`` and ``hinge_terms``,
+    reported per epoch."""
+
+    solves: int = 0
+    integral: int = 0  # LP optima that were 0/1 already
+    fallbacks: int = 0  # solves the exact branch and bound had to answer
+    infeasible: int = 0
+    solve_seconds: float = 0.0
+    relaxed: int = 0  # decisions whose presuppositions no parse could meet, so they were dropped
+    no_parse: int = 0  # training instances with no candidate parse
+    gold_infeasible: int = 0  # training instances no candidate can explain
+
+    def count(self, sol: Solution) -> None:
+        self.solves += 1
+        self.integral += int(sol.integral)
+        self.fallbacks += int(sol.fallback)
+        self.solve_seconds += sol.seconds
+        self.infeasible += int(not sol.feasible)
+
+    @property
+    def integral_rate(self) -> float:
+        return self.integral / max(self.solves, 1)
 
 
 @dataclass
@@ -189,7 +215,7 @@ class LSPModel:
         rel_np: np.ndarray,
         kind: ProblemKind,
         gold: np.ndarray | None,
-        stats: dict[str, Any] | None = None,
+        stats: InferenceStats | None = None,
         one_object: bool | None = None,
     ) -> Decision | None:
         """The best candidate and knowledge base for one problem kind; presuppositions that no parse can meet
@@ -204,11 +230,7 @@ class LSPModel:
                 cs, rs = self._slot_scores(cats, rels, cat_np, rel_np)
                 sol = self.solver.solve(s, cs, rs, gold)
                 if stats is not None:
-                    stats["solves"] = stats.get("solves", 0) + 1
-                    stats["integral"] = stats.get("integral", 0) + int(sol.integral)
-                    stats["fallbacks"] = stats.get("fallbacks", 0) + int(sol.fallback)
-                    stats["solve_seconds"] = stats.get("solve_seconds", 0.0) + sol.seconds
-                    stats["infeasible"] = stats.get("infeasible", 0) + int(not sol.feasible)
+                    stats.count(sol)
                 if not sol.feasible:
                     continue
                 total = float(pscore) + sol.objective - _free_value(cs, rs)
@@ -216,7 +238,7 @@ class LSPModel:
                     best = Decision(replace(cand, graph=graph), sol, s, cats, rels, total, relaxed=relax)
             if best is not None:
                 if relax and stats is not None:
-                    stats["relaxed"] = stats.get("relaxed", 0) + 1
+                    stats.relaxed += 1
                 if kind is ProblemKind.PREDICT:  # ties between optima broken the same way whatever came before
                     cs, rs = self._slot_scores(best.cat_slots, best.rel_slots, cat_np, rel_np)
                     best = replace(best, solution=self.solver.canonical(best.structure, cs, rs, best.solution))
@@ -296,7 +318,7 @@ class LSPModel:
         self,
         tokens: tuple[Token, ...],
         features: SceneFeatures,
-        stats: dict | None = None,
+        stats: InferenceStats | None = None,
         one_object: bool | None = None,
         scores: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> Decision | None:

@@ -28,7 +28,7 @@ from lsp_torch.errors import InputError, first_line
 from lsp_torch.inference.ilp import ProblemKind
 from lsp_torch.io import atomic_torch_save
 from lsp_torch.learning.data import Instance
-from lsp_torch.learning.model import Candidate, LSPModel
+from lsp_torch.learning.model import Candidate, InferenceStats, LSPModel
 from lsp_torch.perception.features import SceneFeatures
 
 __all__ = ["TrainerSettings", "Trainer", "EpochLogger", "Step", "evaluate_instances", "hinge_terms", "subgradient_step"]
@@ -74,18 +74,18 @@ def hinge_terms(
     cands: list[Candidate],
     cat: torch.Tensor,
     rel: torch.Tensor,
-    stats: dict[str, Any],
+    stats: InferenceStats,
 ) -> torch.Tensor | None:
     """The structured hinge of one instance as a torch scalar (None when it teaches nothing)."""
     if not cands or inst.gold is None:
-        stats["no_parse"] = stats.get("no_parse", 0) + 1
+        stats.no_parse += 1
         return None
     pscores = model.parse_scorer([c.parse.features for c in cands])
     ps_np = pscores.detach().numpy()
     cat_np, rel_np = cat.detach().numpy().astype(np.float64), rel.detach().numpy().astype(np.float64)
     gold = model.decide(cands, ps_np, cat_np, rel_np, ProblemKind.GOLD, inst.gold, stats)
     if gold is None:
-        stats["gold_infeasible"] = stats.get("gold_infeasible", 0) + 1
+        stats.gold_infeasible += 1
         return None
     loss = model.decide(cands, ps_np, cat_np, rel_np, ProblemKind.LOSS, inst.gold, stats)
     if loss is None:
@@ -118,7 +118,7 @@ def subgradient_step(
     candidates: Callable[[Instance], list[Candidate]],
     features: Callable[[str], SceneFeatures],
     l2: float,
-    stats: dict[str, Any],
+    stats: InferenceStats,
 ) -> Step:
     """One minibatch step: the instance-weighted mean structured hinge plus ``λ/2 ‖θ‖²``, differentiated by
     autograd (the L2 step is taken even when no instance has a hinge term). Used by batch training and by the
@@ -143,7 +143,8 @@ def subgradient_step(
 
 
 def evaluate_instances(
-    model: LSPModel, instances: Sequence[Instance], features: dict[str, SceneFeatures], stats: dict | None = None
+    model: LSPModel, instances: Sequence[Instance], features: dict[str, SceneFeatures],
+    stats: InferenceStats | None = None,
 ) -> dict[str, Any]:
     """Denotation accuracy (exactly the target's segment), overall and on relational descriptions."""
     correct = total = rel_correct = rel_total = 0
@@ -266,7 +267,7 @@ class Trainer:
                         if key not in cands:
                             cands[key] = model.candidates(inst.tokens, model.settings.k_train)
             order = np.random.default_rng([s.seed, epoch]).permutation(len(train))
-            stats: dict[str, Any] = {}
+            stats = InferenceStats()
             total_loss = total_weight = 0.0
             bar = tqdm(range(0, len(order), s.batch_size), desc=f"{description} epoch {epoch + 1}/{s.epochs}",
                        disable=not s.progress, leave=False)  # fmt: skip
@@ -282,12 +283,12 @@ class Trainer:
             metrics: dict[str, float] = {
                 "epoch": epoch,
                 "hinge": total_loss / max(total_weight, 1.0),
-                "integral_rate": stats.get("integral", 0) / max(stats.get("solves", 0), 1),
-                "milp_fallbacks": float(stats.get("fallbacks", 0)),
-                "presupposition_relaxed": float(stats.get("relaxed", 0)),
-                "gold_infeasible": float(stats.get("gold_infeasible", 0)),
-                "solve_seconds": float(stats.get("solve_seconds", 0.0)),
-                "solves": float(stats.get("solves", 0)),
+                "integral_rate": stats.integral_rate,
+                "milp_fallbacks": float(stats.fallbacks),
+                "presupposition_relaxed": float(stats.relaxed),
+                "gold_infeasible": float(stats.gold_infeasible),
+                "solve_seconds": stats.solve_seconds,
+                "solves": float(stats.solves),
             }
             if s.eval_every and ((epoch + 1) % s.eval_every == 0 or epoch + 1 == s.epochs):
                 sample = train[: s.eval_train_limit] if s.eval_train_limit else train
