@@ -145,6 +145,122 @@ class _Rows:
         return m, np.asarray(self.rhs, dtype=np.float64)
 
 
+class _Builder:
+    """The variables and rows of one structure, added node by node in graph order (the order fixes the
+    variables' indices, so a structure is the same whenever it is built)."""
+
+    def __init__(self, graph: EvalGraph, E: int, cats: tuple[str, ...], rels: tuple[str, ...], reading: str) -> None:
+        self.graph, self.E, self.cats, self.rels, self.reading = graph, E, cats, rels, reading
+        self.count = 0
+        self.lb: list[float] = []
+        self.ub: list[float] = []
+        self.ineq, self.eq = _Rows(), _Rows()
+        self.node_vars: list[np.ndarray] = []
+        self.slacks: list[int] = []
+        self.cat_vars = self.new((len(cats), E))
+        rel_vars = self.new((len(rels), E, E)) if rels else np.zeros((0, E, E), dtype=np.int64)
+        for s in range(len(rels)):  # no relation between a segment and itself
+            for e in range(E):
+                self.eq.add([(int(rel_vars[s, e, e]), 1.0)], 0.0)
+        if len(rels):
+            rel_vars = rel_vars.copy()
+            rel_vars[:, np.eye(E, dtype=bool)] = -1
+        self.rel_vars = rel_vars
+        #: Under the relational reading, "the" phrases under an existential: unique per referent, not overall.
+        self.relational_children: set[int] = set()
+        if reading == "relational":
+            for n in graph.nodes:
+                if n.op == "exists" and graph.nodes[n.children[0]].mark == "the":
+                    self.relational_children.add(n.children[0])
+
+    def new(self, shape: tuple[int, ...], lo: float = 0.0, hi: float = 1.0) -> np.ndarray:
+        size = int(np.prod(shape))
+        idx = np.arange(self.count, self.count + size).reshape(shape)
+        self.count += size
+        self.lb.extend([lo] * size)
+        self.ub.extend([hi] * size)
+        return idx
+
+    def relation_var(self, n_rels: tuple[tuple[str, bool], ...], e1: int, e2: int, u_cache: dict) -> int:
+        """The variable of ``e1 rel e2``; for several relations on one edge, their conjunction ``u``."""
+        if len(n_rels) == 1:
+            name, fwd = n_rels[0]
+            s = self.rels.index(name)
+            return int(self.rel_vars[s, e1, e2] if fwd else self.rel_vars[s, e2, e1])
+        if (e1, e2) not in u_cache:
+            parts = [self.relation_var((r,), e1, e2, {}) for r in n_rels]
+            u = int(self.new((1,))[0])
+            for p in parts:
+                self.ineq.add([(u, 1.0), (p, -1.0)], 0.0)
+            self.ineq.add([(p, 1.0) for p in parts] + [(u, -1.0)], len(parts) - 1.0)
+            u_cache[(e1, e2)] = u
+        return u_cache[(e1, e2)]
+
+    def intersection(self, kids: list[np.ndarray]) -> np.ndarray:
+        d = self.new((self.E,))
+        for e in range(self.E):
+            for k in kids:
+                self.ineq.add([(int(d[e]), 1.0), (int(k[e]), -1.0)], 0.0)
+            self.ineq.add([(int(k[e]), 1.0) for k in kids] + [(int(d[e]), -1.0)], len(kids) - 1.0)
+        return d
+
+    def existential(self, n_rels: tuple[tuple[str, bool], ...], child_index: int) -> np.ndarray:
+        d = self.new((self.E,))
+        child = self.node_vars[child_index]
+        u_cache: dict = {}
+        for e1 in range(self.E):
+            ws = []
+            for e2 in range(self.E):
+                if e1 == e2:
+                    continue
+                r = self.relation_var(n_rels, e1, e2, u_cache)
+                w = int(self.new((1,))[0])
+                ws.append(w)
+                self.ineq.add([(w, 1.0), (r, -1.0)], 0.0)
+                self.ineq.add([(w, 1.0), (int(child[e2]), -1.0)], 0.0)
+                self.ineq.add([(r, 1.0), (int(child[e2]), 1.0), (w, -1.0)], 1.0)
+                self.ineq.add([(w, 1.0), (int(d[e1]), -1.0)], 0.0)
+            self.ineq.add([(int(d[e1]), 1.0)] + [(w, -1.0) for w in ws], 0.0)
+            if child_index in self.relational_children and ws:
+                self.ineq.add([(w, 1.0) for w in ws], 1.0)
+        return d
+
+    def the(self, d: np.ndarray) -> None:
+        """Exactly one segment (the soft reading: one, or pay ``ρ`` per segment off)."""
+        if self.reading == "soft":
+            s_plus, s_minus = (int(v) for v in self.new((2,), 0.0, float(self.E)))
+            self.slacks.extend([s_plus, s_minus])
+            self.eq.add([(int(v), 1.0) for v in d] + [(s_plus, -1.0), (s_minus, 1.0)], 1.0)
+        else:
+            self.eq.add([(int(v), 1.0) for v in d], 1.0)
+
+    def a(self, d: np.ndarray) -> np.ndarray:
+        """One segment ``g`` chosen from ``d``, which replaces it upward."""
+        g = self.new((self.E,))
+        for e in range(self.E):
+            self.ineq.add([(int(g[e]), 1.0), (int(d[e]), -1.0)], 0.0)
+        self.eq.add([(int(v), 1.0) for v in g], 1.0)
+        return g
+
+    def node(self, i: int) -> np.ndarray:
+        n = self.graph.nodes[i]
+        if n.op == "cat":
+            d = self.cat_vars[self.cats.index(n.pred)]
+        elif n.op == "all":
+            d = self.new((self.E,), 1.0, 1.0)
+        elif n.op == "and":
+            d = self.intersection([self.node_vars[c] for c in n.children])
+        elif n.op == "exists":
+            d = self.existential(n.rels, n.children[0])
+        else:
+            raise ValueError(f"unknown node op {n.op!r}")
+        if n.mark == "the" and i not in self.relational_children:
+            self.the(d)
+        elif n.mark == "a":
+            d = self.a(d)
+        return np.asarray(d)
+
+
 def build_structure(
     graph: EvalGraph,
     num_entities: int,
@@ -159,124 +275,34 @@ def build_structure(
     kind = ProblemKind(kind)
     key, cats, rels = structure_key(graph, num_entities, kind, reading, one_object)
     E = num_entities
-    count = 0
-    lb: list[float] = []
-    ub: list[float] = []
-
-    def new(shape: tuple[int, ...], lo: float = 0.0, hi: float = 1.0) -> np.ndarray:
-        nonlocal count
-        size = int(np.prod(shape))
-        idx = np.arange(count, count + size).reshape(shape)
-        count += size
-        lb.extend([lo] * size)
-        ub.extend([hi] * size)
-        return idx
-
-    cat_vars = new((len(cats), E))
-    rel_vars = new((len(rels), E, E)) if rels else np.zeros((0, E, E), dtype=np.int64)
-    ineq, eq = _Rows(), _Rows()
-    for s in range(len(rels)):  # no relation between a segment and itself
-        for e in range(E):
-            eq.add([(int(rel_vars[s, e, e]), 1.0)], 0.0)
-    if len(rels):
-        diag = np.eye(E, dtype=bool)
-        rel_vars = rel_vars.copy()
-        rel_vars[:, diag] = -1
-    _, cat_slots, rel_slots = key[0], cats, rels
-    node_vars: list[np.ndarray] = []
-    slacks: list[int] = []
-    relational_children: set[int] = set()
-    if reading == "relational":
-        for n in graph.nodes:
-            if n.op == "exists" and graph.nodes[n.children[0]].mark == "the":
-                relational_children.add(n.children[0])
-
-    def relation_var(n_rels: tuple[tuple[str, bool], ...], e1: int, e2: int, u_cache: dict) -> int:
-        if len(n_rels) == 1:
-            name, fwd = n_rels[0]
-            s = rel_slots.index(name)
-            return int(rel_vars[s, e1, e2] if fwd else rel_vars[s, e2, e1])
-        if (e1, e2) not in u_cache:
-            parts = [relation_var((r,), e1, e2, {}) for r in n_rels]
-            u = int(new((1,))[0])
-            for p in parts:
-                ineq.add([(u, 1.0), (p, -1.0)], 0.0)
-            ineq.add([(p, 1.0) for p in parts] + [(u, -1.0)], len(parts) - 1.0)
-            u_cache[(e1, e2)] = u
-        return u_cache[(e1, e2)]
-
-    for i, n in enumerate(graph.nodes):
-        if n.op == "cat":
-            d = cat_vars[cat_slots.index(n.pred)]
-        elif n.op == "all":
-            d = new((E,), 1.0, 1.0)
-        elif n.op == "and":
-            d = new((E,))
-            kids = [node_vars[c] for c in n.children]
-            for e in range(E):
-                for k in kids:
-                    ineq.add([(int(d[e]), 1.0), (int(k[e]), -1.0)], 0.0)
-                ineq.add([(int(k[e]), 1.0) for k in kids] + [(int(d[e]), -1.0)], len(kids) - 1.0)
-        elif n.op == "exists":
-            d = new((E,))
-            child = node_vars[n.children[0]]
-            u_cache: dict = {}
-            for e1 in range(E):
-                ws = []
-                for e2 in range(E):
-                    if e1 == e2:
-                        continue
-                    r = relation_var(n.rels, e1, e2, u_cache)
-                    w = int(new((1,))[0])
-                    ws.append(w)
-                    ineq.add([(w, 1.0), (r, -1.0)], 0.0)
-                    ineq.add([(w, 1.0), (int(child[e2]), -1.0)], 0.0)
-                    ineq.add([(r, 1.0), (int(child[e2]), 1.0), (w, -1.0)], 1.0)
-                    ineq.add([(w, 1.0), (int(d[e1]), -1.0)], 0.0)
-                ineq.add([(int(d[e1]), 1.0)] + [(w, -1.0) for w in ws], 0.0)
-                if n.children[0] in relational_children and ws:
-                    ineq.add([(w, 1.0) for w in ws], 1.0)
-        else:
-            raise ValueError(f"unknown node op {n.op!r}")
-        if n.mark == "the" and i not in relational_children:
-            if reading == "soft":
-                s_plus, s_minus = (int(v) for v in new((2,), 0.0, float(E)))
-                slacks.extend([s_plus, s_minus])
-                eq.add([(int(v), 1.0) for v in d] + [(s_plus, -1.0), (s_minus, 1.0)], 1.0)
-            else:
-                eq.add([(int(v), 1.0) for v in d], 1.0)
-        elif n.mark == "a":
-            g = new((E,))
-            for e in range(E):
-                ineq.add([(int(g[e]), 1.0), (int(d[e]), -1.0)], 0.0)
-            eq.add([(int(v), 1.0) for v in g], 1.0)
-            d = g
-        node_vars.append(np.asarray(d))
-    root = node_vars[graph.root]
+    b = _Builder(graph, E, cats, rels, reading)
+    for i in range(len(graph.nodes)):
+        b.node_vars.append(b.node(i))
+    root = b.node_vars[graph.root]
     gold_rows = np.zeros(0, dtype=np.int64)
     if kind is ProblemKind.GOLD:
-        gold_rows = np.array([eq.add([(int(root[e]), 1.0)], 0.0) for e in range(E)], dtype=np.int64)
+        gold_rows = np.array([b.eq.add([(int(root[e]), 1.0)], 0.0) for e in range(E)], dtype=np.int64)
     elif one_object:
-        eq.add([(int(v), 1.0) for v in root], 1.0)
-    A_ub, b_ub = ineq.matrix(count)
-    A_eq, b_eq = eq.matrix(count)
+        b.eq.add([(int(v), 1.0) for v in root], 1.0)
+    A_ub, b_ub = b.ineq.matrix(b.count)
+    A_eq, b_eq = b.eq.matrix(b.count)
     structure = LPStructure(
         key=key,
-        num_vars=count,
+        num_vars=b.count,
         num_entities=E,
         kind=kind,
-        cat_vars=cat_vars,
-        rel_vars=rel_vars,
+        cat_vars=b.cat_vars,
+        rel_vars=b.rel_vars,
         root_vars=np.asarray(root),
-        node_vars=node_vars,
-        slack_vars=np.asarray(slacks, dtype=np.int64),
+        node_vars=b.node_vars,
+        slack_vars=np.asarray(b.slacks, dtype=np.int64),
         A_ub=A_ub,
         b_ub=b_ub,
         A_eq=A_eq,
         b_eq=b_eq,
         gold_rows=gold_rows,
-        lb=np.asarray(lb),
-        ub=np.asarray(ub),
+        lb=np.asarray(b.lb),
+        ub=np.asarray(b.ub),
         soft_penalty=soft_penalty,
     )
     return structure, cats, rels
