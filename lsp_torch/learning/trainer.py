@@ -247,6 +247,32 @@ class Trainer:
                 for p, v in zip(params, saved, strict=True):
                     p.copy_(v)
 
+    @torch.no_grad()
+    def _chart(self, train: Sequence[Instance]) -> dict[tuple, list[Candidate]]:
+        """The k best parses of each distinct training utterance under the current parse weights."""
+        cands: dict[tuple, list[Candidate]] = {}
+        for inst in train:
+            key = tuple(t.text for t in inst.tokens)
+            if key not in cands:
+                cands[key] = self.model.candidates(inst.tokens, self.model.settings.k_train)
+        return cands
+
+    def _evaluate(self, epoch: int, train: Sequence[Instance], features: dict[str, SceneFeatures],
+                  held_out: Sequence[Instance] | None) -> dict[str, float]:  # fmt: skip
+        """Training accuracy (on the first ``eval_train_limit`` instances) and held-out accuracy; the last
+        epoch's held-out result is kept as the fold's."""
+        s = self.settings
+        sample = train[: s.eval_train_limit] if s.eval_train_limit else train
+        out: dict[str, float] = {}
+        with self._averaged():
+            out["train_accuracy"] = evaluate_instances(self.model, sample, features)["accuracy"]
+            if held_out:
+                result = evaluate_instances(self.model, held_out, features)
+                out["heldout_accuracy"] = result["accuracy"]
+                if epoch + 1 == s.epochs:
+                    self.held_out_result = result
+        return out
+
     def fit(
         self,
         train: Sequence[Instance],
@@ -254,18 +280,14 @@ class Trainer:
         held_out: Sequence[Instance] | None = None,
         description: str = "train",
     ) -> list[dict[str, float]]:
+        """Train from ``start_epoch`` to the last epoch; returns the per-epoch metrics (also in ``history``)."""
         s = self.settings
         model = self.model
         cands: dict[tuple, list[Candidate]] = {}
         for epoch in range(self.start_epoch, s.epochs):
             t0 = time.perf_counter()
             if epoch == self.start_epoch or epoch % s.reparse_every == 0:
-                cands = {}
-                with torch.no_grad():
-                    for inst in train:
-                        key = tuple(t.text for t in inst.tokens)
-                        if key not in cands:
-                            cands[key] = model.candidates(inst.tokens, model.settings.k_train)
+                cands = self._chart(train)
             order = np.random.default_rng([s.seed, epoch]).permutation(len(train))
             stats = InferenceStats()
             total_loss = total_weight = 0.0
@@ -291,14 +313,7 @@ class Trainer:
                 "solves": float(stats.solves),
             }
             if s.eval_every and ((epoch + 1) % s.eval_every == 0 or epoch + 1 == s.epochs):
-                sample = train[: s.eval_train_limit] if s.eval_train_limit else train
-                with self._averaged():
-                    metrics["train_accuracy"] = evaluate_instances(model, sample, features)["accuracy"]
-                    if held_out:
-                        result = evaluate_instances(model, held_out, features)
-                        metrics["heldout_accuracy"] = result["accuracy"]
-                        if epoch + 1 == s.epochs:
-                            self.held_out_result = result
+                metrics |= self._evaluate(epoch, train, features, held_out)
             metrics["epoch_seconds"] = time.perf_counter() - t0
             self.history.append(metrics)
             if self.logger is not None:
