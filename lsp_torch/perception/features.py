@@ -36,6 +36,12 @@ REL_NAMES = (
 REL3D_NAMES = ("support_3d", "height_difference_3d", "distance_3d", "dx_3d", "dz_3d")
 SHAPE3D_NAMES = ("width_3d", "height_3d", "depth_3d")
 CAT_BLOCKS = ("hog", "color", "geometry", "shape3d")
+#: The vertical gap (in heights of the first box) at which the picture's "on"/"below" evidence peaks, and its
+#: spread: a small object resting on another overlaps its top by a little in a perspective view.
+ON_GAP, ON_GAP_SPREAD = 0.15, 0.15
+#: Metres: how far the bottom of one 3D box may sit from the top of another and still rest on it (the spread of
+#: the "resting" term), and the height above the table from which a box counts as lifted at all.
+RESTING_SPREAD_M, LIFTED_M = 0.015, 0.01
 
 
 @dataclass(frozen=True)
@@ -153,8 +159,8 @@ def _pairs(boxes: np.ndarray, width: int, height: int) -> np.ndarray:
         np.hypot(a(cx) - b(cx), a(cy) - b(cy)) / np.hypot(width, height),
         np.log(a(area) / b(area)),
         hov,
-        hov * np.exp(-((gap_on - 0.15) ** 2) / (2 * 0.15**2)),
-        hov * np.exp(-((gap_below - 0.15) ** 2) / (2 * 0.15**2)),
+        hov * np.exp(-((gap_on - ON_GAP) ** 2) / (2 * ON_GAP_SPREAD**2)),
+        hov * np.exp(-((gap_below - ON_GAP) ** 2) / (2 * ON_GAP_SPREAD**2)),
     ]
     out = np.stack(feats, axis=2)
     idx = np.arange(len(boxes))
@@ -170,7 +176,7 @@ def _pairs_3d(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     ox = np.clip(np.minimum(a(hi[:, 0]), b(hi[:, 0])) - np.maximum(a(lo[:, 0]), b(lo[:, 0])), 0, None)
     oz = np.clip(np.minimum(a(hi[:, 2]), b(hi[:, 2])) - np.maximum(a(lo[:, 2]), b(lo[:, 2])), 0, None)
     first_area = np.maximum((hi[:, 0] - lo[:, 0]) * (hi[:, 2] - lo[:, 2]), 1e-6)
-    resting = np.exp(-(((a(lo[:, 1]) - b(hi[:, 1])) / 0.015) ** 2)) * (a(lo[:, 1]) > 0.01)
+    resting = np.exp(-(((a(lo[:, 1]) - b(hi[:, 1])) / RESTING_SPREAD_M) ** 2)) * (a(lo[:, 1]) > LIFTED_M)
     feats = [
         resting * ox * oz / a(first_area),
         a(c[:, 1]) - b(c[:, 1]),
