@@ -1,8 +1,11 @@
+import functools
 import heapq
 import itertools
 import random
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from lsp_torch.semantics.ccg import NP, PHRASES, RULES, N, Slash, parse_category, semantic_type
 from lsp_torch.semantics.chart import ChartParser
@@ -148,3 +151,24 @@ def test_the_keeps_its_presupposition_on_the_landmark():
     for p in parses:
         assert "the{" in str(p.term), p.tree
         assert "red(x)" not in str(p.term), p.tree
+
+
+@settings(max_examples=25, deadline=None, derandomize=True)
+@given(weights=st.lists(st.integers(-10, 10), min_size=64, max_size=64), beam=st.integers(1, 6),
+       text=st.sampled_from(["the small green ball on top of the blue cube", "a red cube to the left of the big ball",
+                             "green cube"]))  # fmt: skip
+def test_property_lazy_cells_equal_exhaustive_ranking(weights, beam, text):
+    """The lazy chart against ranking every candidate, on weights hypothesis draws (tenths: many ties)."""
+    lex = _property_lexicon()
+    names = sorted({f"lex:{e.id}" for es in lex.entries.values() for e in es} | {"skip", "rule:bare"})
+    w = {n: weights[i % len(weights)] / 10 for i, n in enumerate(names)}
+    toks = tokenize(text)
+    lazy = ChartParser(lex, beam=beam).parse(toks, w, k=20)
+    full = _Exhaustive(lex, beam=beam).parse(toks, w, k=20)
+    assert [(p.term.key, p.score, p.tree) for p in lazy] == [(p.term.key, p.score, p.tree) for p in full]
+
+
+@functools.cache
+def _property_lexicon() -> Lexicon:
+    return induce_lexicon(["the small green ball on top of the blue cube", "a red cube to the left of the big ball",
+                           "green cube"])  # fmt: skip

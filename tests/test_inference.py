@@ -6,6 +6,8 @@ import zlib
 import numpy as np
 import pytest
 import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from lsp_torch.inference import build_structure, make_solver
 from lsp_torch.inference.ilp import ProblemKind
@@ -142,3 +144,26 @@ def test_branch_and_bound_matches_the_mip_solver_on_fractional_relaxations(readi
                     assert c @ exact == pytest.approx(c @ reference, abs=1e-6)
                     assert np.all((exact == 0) | (exact == 1))
     assert fractional >= 3, "no fractional relaxations were drawn: the test would prove nothing"
+
+
+@settings(max_examples=30, deadline=None, derandomize=True)
+@given(text=st.sampled_from(STATEMENTS), reading=st.sampled_from(["literal", "relational"]),
+       kind=st.sampled_from(list(ProblemKind)), scores=st.lists(st.integers(-20, 20), min_size=64, max_size=64),
+       target=st.integers(0, 2))  # fmt: skip
+def test_property_lp_path_reaches_the_enumerated_optimum(text, reading, kind, scores, target):
+    """The default LP path (relaxation, integrality check, exact fallback) against enumerating every knowledge
+    base, on scores hypothesis draws (in tenths: ties and fractional relaxations both occur)."""
+    graph = compile_graph(from_string(text))
+    E = 2 if len(graph.relations) > 1 or len(graph.categories) > 2 else 3
+    s, cats, rels = build_structure(graph, E, kind, reading)
+    flat = np.asarray(scores, dtype=float) / 10
+    cs = flat[: len(cats) * E].reshape(len(cats), E)
+    rs = np.resize(flat[::-1], len(rels) * E * E).reshape(len(rels), E, E)
+    gold = np.zeros(E, dtype=bool)
+    gold[target % E] = True
+    expected = brute_force(graph, E, cats, rels, cs, rs, kind.value, gold, reading)
+    sol = make_solver("lp").solve(s, cs, rs, gold)
+    if np.isinf(expected):
+        assert not sol.feasible
+    else:
+        assert sol.feasible and sol.objective == pytest.approx(expected, abs=1e-5)
