@@ -34,7 +34,7 @@ def main(cfg: DictConfig) -> None:
             x, y, fold = _number(cfg, "x"), _number(cfg, "y"), int(_number(cfg, "fold"))
         elif cfg.scene is None or cfg.target is None:
             raise RunRequestError("give scene=S target=T, or image=FILE x=X y=Y")
-        runs = RunGenerator(resolve_path(cfg.run_dir), generation_settings(cfg), cfg.solver)
+        runs = RunGenerator(resolve_path(cfg.run_dir), generation_settings(cfg))
         if cfg.image is not None:
             desc, seg = runs.describe_image(resolve_path(cfg.image), x, y, fold)
             where = f"segment {seg} of {cfg.image} (fold {cfg.fold})"

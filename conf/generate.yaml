@@ -12,7 +12,6 @@ image: null
 x: null
 y: null
 fold: 0        # the fold model used for images outside the corpus
-solver: lp
 
 hydra:
   output_subdir: null

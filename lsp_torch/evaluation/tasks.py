@@ -30,7 +30,7 @@ def oracle_task(cfg: DictConfig) -> dict:
     result = oracle_check(
         corpus,
         gold,
-        k=cfg.parser.k,
+        k=cfg.task.k,
         beam=cfg.parser.beam,
         weights=OmegaConf.to_container(cfg.parser.init_weights),  # type: ignore[arg-type]
         rules=tuple(cfg.parser.rules),

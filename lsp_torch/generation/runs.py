@@ -23,10 +23,11 @@ class _Fold:
 
 
 class RunGenerator:
-    """A run's fold models (``RunModels``), each with the LM and vocabulary of its own training part."""
+    """A run's fold models (``RunModels``), each with the LM and vocabulary of its own training part; they infer
+    with the generation settings' solver (the search's checks are most of their solves)."""
 
-    def __init__(self, run_dir: str | Path, settings: GenerationSettings, solver: str = "lp") -> None:
-        self.runs = RunModels(run_dir, solver)
+    def __init__(self, run_dir: str | Path, settings: GenerationSettings) -> None:
+        self.runs = RunModels(run_dir, settings.solver)
         self.settings = settings
         self.corpus, self.perceived, self.folds = self.runs.corpus, self.runs.perceived, self.runs.folds
         self._loaded: dict[int, _Fold] = {}
