@@ -18,6 +18,42 @@ def test_segmentation_of_gre3d3_image_matches_annotation(gre3d3, scene_id):
     assert min(iou(gt[i], segs[j].box) for i, j in matched.items()) > 0.8
 
 
+@pytest.mark.parametrize("scene_id", ["01f-t1n", "05f-t2r", "08f-t1r"])
+def test_segmentation_of_stars2_pictures_matches_annotation(shared, scene_id):
+    """Grey cubes, balls and cones on a white page: the background is the page, not "unsaturated"."""
+    from lsp_torch.data import load_corpus
+
+    scene = load_corpus(shared / "data" / "stars2").scenes[scene_id]
+    segs = segment_rgb(cv2.imread(str(scene.clean_image)))
+    gt = [o.bbox for o in scene.objects]
+    matched = match_boxes(gt, [s.box for s in segs], 0.5)
+    assert len(gt) >= 14 and len(segs) == len(gt) and len(matched) == len(gt)
+    assert min(iou(gt[i], segs[j].box) for i, j in matched.items()) > 0.8
+
+
+def _grey_picture() -> np.ndarray:
+    """A white page in a thin grey frame: a three-faced grey cube, a shaded grey disc touching nothing, a light
+    grey triangle, and a dark line crossing the page."""
+    img = np.full((240, 320, 3), 255, np.uint8)
+    cv2.rectangle(img, (0, 0), (319, 239), (200, 200, 200), 1)
+    cv2.fillConvexPoly(img, np.array([[30, 80], [90, 80], [90, 150], [30, 150]]), (200, 200, 200))
+    cv2.fillConvexPoly(img, np.array([[30, 80], [50, 60], [110, 60], [90, 80]]), (170, 170, 170))
+    cv2.fillConvexPoly(img, np.array([[90, 80], [110, 60], [110, 130], [90, 150]]), (120, 120, 120))
+    for r in range(30, 0, -1):  # shading that no colour step separates
+        g = int(110 + 3 * r)
+        cv2.circle(img, (170, 110), r, (g, g, g), -1)
+    cv2.fillConvexPoly(img, np.array([[230, 150], [290, 150], [260, 70]]), (225, 225, 225))
+    cv2.line(img, (0, 200), (319, 200), (60, 60, 60), 1)
+    return img
+
+
+def test_grey_objects_on_white_are_found_and_lines_are_not():
+    segs = segment_rgb(_grey_picture())
+    want = [(30, 60, 81, 91), (140, 80, 61, 61), (230, 70, 61, 81)]
+    assert len(segs) == 3
+    assert all(iou(w, s.box) > 0.85 for w, s in zip(want, segs)), [s.box for s in segs]
+
+
 def test_filters_drop_thin_boxes_and_specks():
     m = np.zeros((50, 200), bool)
     thin = Segment((0, 0, 110, 10), m)  # 1:11

@@ -12,6 +12,14 @@ params:
   gap: 3
   min_area: 150
   max_aspect: 10.0
+  # The picture's background (its edge's large smooth regions) and grey objects: chosen looking at the
+  # perception figures of GRE3D3 and Stars2 flat (both reach 1.000 with them; the held-out corpora are the test)
+  background_step: 6.0   # Lab; 14 and more leaks a white page into the light side of Stars2's cones
+  background_area: 0.02
+  edge_band: 0.02
+  edge_share: 0.01
+  grey_chroma: 8.0
+  grey_opening: 5        # px; removes GRE3D3's wall lines and slivers (7 also works, 3 leaves lines)
 # RGB-D scenes (a depth/ image and a camera): region growing over depth neighbours (section VI-A)
 depth:
   plane_tolerance: 0.008

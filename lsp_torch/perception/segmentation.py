@@ -1,8 +1,12 @@
 """Object segmentation of RGB images without the annotation (section VI-A of the seed paper, for RGB).
 
-Region growing joins neighbouring saturated pixels of similar Lab colour, which splits the renders into
-faces (a cube shows up to three, each shaded differently and bounded by black outlines). Adjacent regions of
-the same hue are then merged greedily, most convex union first: a face group is accepted as one object while
+Foreground is every pixel that is saturated, or that lies outside the picture's background: the large smooth
+regions along the picture's edge (a floor and walls, a white page) and thin regions lying mostly on the edge (a
+frame). Grey objects on white are found that way; lines and slivers of walls that the background's region
+growing left out are removed by a morphological opening of that grey foreground. Region growing then joins
+neighbouring foreground pixels of similar Lab colour, which splits the renders into faces (a cube shows up to
+three, each shaded differently and bounded by black outlines). Adjacent regions of the same hue, or both grey,
+are then merged greedily, most convex union first: a face group is accepted as one object while
 the convex hull of its pixels is almost entirely covered by foreground (other objects in front count as
 cover, so occluded objects still merge, while a small cube on a large one, or a cube in front of a cube of
 the same colour, leaves background inside the hull and stays apart). Boxes with aspect ratio beyond 1:10 and
@@ -20,7 +24,7 @@ from scipy.sparse.csgraph import connected_components
 
 from lsp_torch.data.corpus import Scene
 
-__all__ = ["Segment", "SegmentationParams", "segment_rgb", "oracle_segments", "filter_boxes"]
+__all__ = ["Segment", "SegmentationParams", "segment_rgb", "oracle_segments", "filter_boxes", "background_mask"]
 
 
 @dataclass(frozen=True)
@@ -36,6 +40,12 @@ class SegmentationParams:
     gap: int = 3  # outline width bridged when testing adjacency, in pixels
     min_area: int = 150  # specks below this are dropped
     max_aspect: float = 10.0  # boxes with aspect ratio beyond 1:max_aspect are dropped
+    background_step: float = 6.0  # max Lab distance between neighbouring pixels of one background region
+    background_area: float = 0.02  # min share of the picture a background region covers
+    edge_band: float = 0.02  # width of the picture's edge band, as a share of its shorter side
+    edge_share: float = 0.01  # min share of the edge band a background region covers
+    grey_chroma: float = 8.0  # Lab chroma below which a region is grey (merges only with grey regions)
+    grey_opening: int = 5  # px; opening of the grey foreground, which removes lines and wall slivers
 
 
 @dataclass(frozen=True)
@@ -52,31 +62,63 @@ class Segment:
         return int(self.mask.sum()) if self.mask is not None else self.box[2] * self.box[3]
 
 
-def _regions(image_bgr: np.ndarray, p: SegmentationParams) -> tuple[np.ndarray, np.ndarray]:
-    """Label map of colour-grown regions over foreground pixels (-1 elsewhere), and the Lab image."""
-    f = image_bgr.astype(np.float32) / 255.0
-    mx, mn = f.max(axis=2), f.min(axis=2)
-    sat = (mx - mn) / np.maximum(mx, 1e-6)
-    fg = (sat > p.saturation) & (mx > p.value)
-    lab = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2LAB).astype(np.float32)
-    h, w = fg.shape
+def _grow(lab: np.ndarray, mask: np.ndarray, step: float) -> np.ndarray:
+    """Label map of the connected regions of ``mask`` whose neighbouring pixels differ by under ``step`` in
+    Lab (-1 outside ``mask``)."""
+    h, w = mask.shape
     idx = np.arange(h * w).reshape(h, w)
     rows, cols = [], []
     for dy, dx in ((0, 1), (1, 0)):
-        both = fg[: h - dy, : w - dx] & fg[dy:, dx:]
-        step = np.linalg.norm(lab[: h - dy, : w - dx] - lab[dy:, dx:], axis=2)
-        ok = both & (step < p.color_step)
+        both = mask[: h - dy, : w - dx] & mask[dy:, dx:]
+        diff = np.linalg.norm(lab[: h - dy, : w - dx] - lab[dy:, dx:], axis=2)
+        ok = both & (diff < step)
         rows.append(idx[: h - dy, : w - dx][ok])
         cols.append(idx[dy:, dx:][ok])
     r, c = np.concatenate(rows), np.concatenate(cols)
     graph = coo_matrix((np.ones(len(r), dtype=np.int8), (r, c)), shape=(h * w, h * w))
     _, labels = connected_components(graph, directed=False)
     labels = labels.reshape(h, w)
-    labels[~fg] = -1
-    return labels, lab
+    labels[~mask] = -1
+    return labels
 
 
-def _hue_angle(u: np.ndarray, v: np.ndarray) -> float:
+def background_mask(lab: np.ndarray, p: SegmentationParams) -> np.ndarray:
+    """Pixels of the picture's background: smooth regions that are large and reach the edge band, or that lie
+    mostly inside it."""
+    labels = _grow(lab, np.ones(lab.shape[:2], dtype=bool), p.background_step)
+    h, w = labels.shape
+    m = max(2, int(p.edge_band * min(h, w)))
+    band = np.ones((h, w), dtype=bool)
+    band[m : h - m, m : w - m] = False
+    ids, counts = np.unique(labels, return_counts=True)
+    area = dict(zip(ids.tolist(), counts.tolist()))
+    on_band, n_band = np.unique(labels[band], return_counts=True)
+    keep = [int(b) for b, n in zip(on_band.tolist(), n_band.tolist())
+            if (area[b] >= p.background_area * h * w and n >= p.edge_share * band.sum()) or n >= 0.5 * area[b]]  # fmt: skip
+    return np.isin(labels, keep)
+
+
+def _regions(image_bgr: np.ndarray, p: SegmentationParams) -> tuple[np.ndarray, np.ndarray]:
+    """Label map of colour-grown regions over foreground pixels (-1 elsewhere), and the Lab image."""
+    f = image_bgr.astype(np.float32) / 255.0
+    mx, mn = f.max(axis=2), f.min(axis=2)
+    sat = (mx - mn) / np.maximum(mx, 1e-6)
+    bright = mx > p.value
+    lab = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2LAB).astype(np.float32)
+    fg = (sat > p.saturation) & bright
+    background = background_mask(lab, p)
+    if background.any():
+        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (p.grey_opening, p.grey_opening))
+        grey = cv2.morphologyEx((~background & bright).astype(np.uint8), cv2.MORPH_OPEN, kernel).astype(bool)
+        fg |= grey
+    return _grow(lab, fg, p.color_step), lab
+
+
+def _hue_angle(u: np.ndarray, v: np.ndarray, grey: float) -> float:
+    """Angle between two regions' mean (a, b) chroma; 0 between grey regions, 180 between grey and colour."""
+    nu, nv = float(np.linalg.norm(u)), float(np.linalg.norm(v))
+    if nu < grey or nv < grey:
+        return 0.0 if nu < grey and nv < grey else 180.0
     cos = float(np.dot(u, v) / (np.linalg.norm(u) * np.linalg.norm(v) + 1e-6))
     return float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
 
@@ -117,7 +159,7 @@ def segment_rgb(image_bgr: np.ndarray, params: SegmentationParams | None = None)
         keys = sorted(masks)
         for n, a in enumerate(keys):
             for b in keys[n + 1 :]:
-                if not (grown[a] & masks[b]).any() or _hue_angle(chroma[a], chroma[b]) > p.hue_degrees:
+                if not (grown[a] & masks[b]).any() or _hue_angle(chroma[a], chroma[b], p.grey_chroma) > p.hue_degrees:
                     continue
                 if (a, b) not in cover_cache:
                     cover_cache[(a, b)] = _hull_cover(masks[a] | masks[b], foreground)
