@@ -51,7 +51,7 @@ def test_grey_objects_on_white_are_found_and_lines_are_not():
     segs = segment_rgb(_grey_picture())
     want = [(30, 60, 81, 91), (140, 80, 61, 61), (230, 70, 61, 81)]
     assert len(segs) == 3
-    assert all(iou(w, s.box) > 0.85 for w, s in zip(want, segs)), [s.box for s in segs]
+    assert all(iou(w, s.box) > 0.85 for w, s in zip(want, segs, strict=True)), [s.box for s in segs]
 
 
 def test_filters_drop_thin_boxes_and_specks():
@@ -112,3 +112,43 @@ def test_oracle_mode_uses_annotated_boxes(gre3d3):
         x, y, w, h = seg.box
         assert seg.mask is not None and not seg.mask[:, : max(x - 1, 0)].any()
         assert 0.4 * w * h < seg.mask.sum() <= w * h
+
+
+@pytest.mark.parametrize("scene_id", ["8", "18", "1", "7"])  # balls in front of / on top of a cube
+def test_a_ball_on_or_in_front_of_a_cube_of_its_colour_stays_apart(gre3d3, scene_id):
+    from lsp_torch.synthetic.same_colour import RELATIONS, recolour
+
+    scene = gre3d3.scenes[scene_id]
+    by_id = {o.id: o for o in scene.objects}
+    (a, _, b), = [r for r in scene.relations if r[1] in RELATIONS]
+    image = recolour(cv2.imread(str(scene.clean_image)), list(by_id[a].bbox), list(by_id[b].bbox))
+    hsv = cv2.cvtColor(image, cv2.COLOR_BGR2HSV)
+
+    def hue(obj, minus=None):  # median hue of an object's colour pixels (outside ``minus``'s box)
+        x, y, w, h = obj.bbox
+        inside = np.zeros(hsv.shape[:2], bool)
+        inside[y : y + h, x : x + w] = True
+        if minus is not None:
+            mx, my, mw, mh = minus.bbox
+            inside[my : my + mh, mx : mx + mw] = False
+        return int(np.median(hsv[..., 0][inside & (hsv[..., 1] > 80) & (hsv[..., 2] > 40)]))
+
+    assert abs(hue(by_id[a]) - hue(by_id[b], minus=by_id[a])) <= 2  # one colour now
+    segs = segment_rgb(image)
+    gt = [o.bbox for o in scene.objects]
+    assert len(segs) == 3 and len(match_boxes(gt, [s.box for s in segs], 0.5)) == 3
+
+
+def test_same_colour_corpus_recolours_the_front_and_top_objects(gre3d3_root, tmp_path):
+    from lsp_torch.data import load_corpus
+    from lsp_torch.synthetic.same_colour import same_colour_corpus
+
+    counts = same_colour_corpus(gre3d3_root, tmp_path)
+    original, recoloured = load_corpus(gre3d3_root), load_corpus(tmp_path)
+    assert counts == {"scenes": 20, "recoloured": 16}  # scenes 4, 9, 14 and 19 were same-coloured already
+    assert len(recoloured.examples) == len(original.examples)
+    for scene in recoloured.scenes.values():
+        colour = {o.id: o.color for o in scene.objects}
+        (a, _, b), = [r for r in scene.relations if r[1] in ("on-top-of", "in-front-of")]
+        assert colour[a] == colour[b]
+        assert scene.clean_image.is_file() and scene.image.is_file()

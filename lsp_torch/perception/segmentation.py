@@ -36,7 +36,7 @@ class SegmentationParams:
     color_step: float = 18.0  # max Lab distance between neighbouring pixels of one region
     min_region: int = 100  # regions smaller than this (JPEG slivers along outlines) are ignored
     hue_degrees: float = 30.0  # max angle between mean (a, b) chroma of regions that may merge
-    cover: float = 0.97  # min share of a merged group's convex hull that is foreground
+    cover: float = 0.976  # min share of a merged group's convex hull that is foreground
     gap: int = 3  # outline width bridged when testing adjacency, in pixels
     min_area: int = 150  # specks below this are dropped
     max_aspect: float = 10.0  # boxes with aspect ratio beyond 1:max_aspect are dropped
@@ -91,10 +91,11 @@ def background_mask(lab: np.ndarray, p: SegmentationParams) -> np.ndarray:
     band = np.ones((h, w), dtype=bool)
     band[m : h - m, m : w - m] = False
     ids, counts = np.unique(labels, return_counts=True)
-    area = dict(zip(ids.tolist(), counts.tolist()))
+    area = dict(zip(ids.tolist(), counts.tolist(), strict=True))
     on_band, n_band = np.unique(labels[band], return_counts=True)
-    keep = [int(b) for b, n in zip(on_band.tolist(), n_band.tolist())
-            if (area[b] >= p.background_area * h * w and n >= p.edge_share * band.sum()) or n >= 0.5 * area[b]]  # fmt: skip
+    large = p.background_area * h * w
+    keep = [int(b) for b, n in zip(on_band.tolist(), n_band.tolist(), strict=True)
+            if (area[b] >= large and n >= p.edge_share * band.sum()) or n >= 0.5 * area[b]]  # fmt: skip
     return np.isin(labels, keep)
 
 
