@@ -201,6 +201,22 @@ def test_rgbd_segmentation_finds_the_generated_objects(synthetic: Path) -> None:
     assert report["pointing_accuracy"] >= 0.93 and report["no_dwell_silent"] in (None, 1.0)
 
 
+def test_same_colour_stacks_are_drawn_only_when_asked() -> None:
+    from lsp_torch.synthetic.scenes import SceneSettings, sample_layout
+
+    def stacks(share: float) -> list[tuple[str, str]]:
+        s = SceneSettings(stack_share=1.0, same_colour_stacks=share)
+        out = []
+        for i in range(40):
+            objs = sample_layout(np.random.default_rng(i), s).objects
+            by_id = {o.id: o for o in objs}
+            out += [(o.color, by_id[o.support].color) for o in objs if o.support is not None]
+        return out
+
+    assert len(stacks(0.0)) >= 20 and all(top != base for top, base in stacks(0.0))
+    assert len(stacks(1.0)) >= 20 and all(top == base for top, base in stacks(1.0))
+
+
 def test_rgbd_scenes_get_3d_relation_features(synthetic: Path) -> None:
     corpus = load_corpus(synthetic)
     scene = next(s for s in corpus.scenes.values() if any(r == "on-top-of" for _, r, _ in s.relations))

@@ -23,6 +23,7 @@ generator:
     min_objects: 3
     max_objects: 6
     stack_share: 0.35
+    same_colour_stacks: 0.0   # chance a stacked object takes its support's colour (a hard case for segmentation)
     clutter_share: 0.3
     area_x: [-0.27, 0.27]
     area_z: [0.06, 0.62]

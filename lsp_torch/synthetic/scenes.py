@@ -41,6 +41,7 @@ class SceneSettings:
     min_objects: int = 3
     max_objects: int = 6
     stack_share: float = 0.35  # chance that a scene gets a stacked object (when it has a support)
+    same_colour_stacks: float = 0.0  # chance a stacked object takes its support's colour (a hard case)
     clutter_share: float = 0.3  # chance of a pencil on the table (no object: the aspect-ratio filter's case)
     area_x: tuple[float, float] = (-0.27, 0.27)  # where objects stand (metres, world frame)
     area_z: tuple[float, float] = (0.06, 0.62)
@@ -122,8 +123,13 @@ def sample_layout(rng: np.random.Generator, s: SceneSettings) -> Layout:
         base = supports[int(rng.integers(len(supports)))]
         for _attempt in range(20):
             top = _make(rng, s, str(rng.choice(STACKABLE)), str(rng.choice(s.colors)), "small")
-            if top.color == base.color or top.half[0] > base.half[0] * 1.1 or top.half[2] > base.half[2] * 1.1:
-                continue  # same-coloured stacks are one blob to colour merging; overhangs fall off
+            same = s.same_colour_stacks > 0 and rng.random() < s.same_colour_stacks  # no draw when off: corpora stay
+            if same:
+                top.color = base.color
+            elif top.color == base.color:
+                continue
+            if top.half[0] > base.half[0] * 1.1 or top.half[2] > base.half[2] * 1.1:
+                continue  # overhangs fall off
             slack = np.array([base.half[0] - top.half[0], base.half[2] - top.half[2]]).clip(0, None) * 0.5
             top.position = base.position + np.array([rng.uniform(-slack[0], slack[0]), base.half[1],
                                                      rng.uniform(-slack[1], slack[1])])  # fmt: skip
