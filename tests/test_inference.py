@@ -112,16 +112,16 @@ def test_bad_gold_shape_is_named():
 
 
 @pytest.mark.parametrize("reading", ["literal", "relational"])
-@pytest.mark.parametrize("search_seconds", [None, 0.0])
-def test_branch_and_bound_matches_the_mip_solver_on_fractional_relaxations(reading, search_seconds, monkeypatch):
+@pytest.mark.parametrize("search_work", [None, 0])
+def test_branch_and_bound_matches_the_mip_solver_on_fractional_relaxations(reading, search_work, monkeypatch):
     """The exact fallback of the LP path, on the problems where it is needed: those whose LP optimum is not
-    integral (found by solving the relaxation with HiGHS and keeping the fractional ones); with no time for the
+    integral (found by solving the relaxation with HiGHS and keeping the fractional ones); with no work for the
     depth-first search, HiGHS's MIP solver must answer the same."""
     from lsp_torch.inference import solve
     from lsp_torch.inference.solve import _branch_and_bound, _milp_scipy
 
-    if search_seconds is not None:
-        monkeypatch.setattr(solve, "BNB_MAX_SECONDS", search_seconds)
+    if search_work is not None:
+        monkeypatch.setattr(solve, "BNB_MAX_WORK", search_work)
     rng = np.random.default_rng(7)
     highs = make_solver("highs")
     fractional = 0

@@ -223,9 +223,11 @@ def _cached_highs(s: LPStructure, name: str) -> highspy.Highs:
 
 
 BNB_MAX_NODES = 500
-#: Seconds of depth-first search before HiGHS's MIP solver takes over: on large relaxations (hundreds of relation
-#: pairs, ~1 ms a node) its presolve and cuts usually close the problem at the root faster than more nodes would.
-BNB_MAX_SECONDS = 0.05
+#: Work (nodes times variables) of depth-first search before HiGHS's MIP solver takes over: on large relaxations
+#: (hundreds of relation pairs, ~1 ms a node at ~1000 variables) its cuts usually close the problem at the root
+#: faster than more nodes would. Counted in work, not seconds, so that which solver answers (and so which of
+#: several optima a training step sees) does not depend on the machine or its load.
+BNB_MAX_WORK = 50_000
 
 
 def _branch_and_bound(s: LPStructure, c: np.ndarray, b_eq: np.ndarray, lb0: np.ndarray | None = None,
@@ -235,7 +237,7 @@ def _branch_and_bound(s: LPStructure, c: np.ndarray, b_eq: np.ndarray, lb0: np.n
 
     These ILPs have tens of binaries and an LP bound that is almost always tight, yet HiGHS's MIP solver spends
     about 9 ms of set-up on each, even when it closes at the root; a warm-started simplex re-solve costs ~0.1 ms.
-    Beyond ``BNB_MAX_NODES`` nodes or ``BNB_MAX_SECONDS`` the MIP solver answers."""
+    Beyond ``BNB_MAX_NODES`` nodes or ``BNB_MAX_WORK`` the MIP solver answers."""
     fresh = "bnb_model" not in s.cache
     h = _cached_highs(s, "bnb_model")
     if fresh:
@@ -248,11 +250,10 @@ def _branch_and_bound(s: LPStructure, c: np.ndarray, b_eq: np.ndarray, lb0: np.n
     ub0 = s.ub.astype(np.float64) if ub0 is None else ub0
     stack = [(lb0, ub0)]
     nodes = 0
-    deadline = time.perf_counter() + BNB_MAX_SECONDS
     try:
         while stack:
             nodes += 1
-            if nodes > BNB_MAX_NODES or (nodes > 1 and time.perf_counter() > deadline):
+            if nodes > BNB_MAX_NODES or (nodes > 1 and nodes * s.num_vars > BNB_MAX_WORK):
                 return _milp(s, c, b_eq, lb0, ub0)
             lb, ub = stack.pop()
             h.changeColsBounds(s.num_vars, cols, lb, ub)
