@@ -1,5 +1,5 @@
-"""Hydra glue: the ``project_root`` resolver, paths resolved outside Hydra's run folder, and builders that turn
-config nodes into the library's objects (one place for each, so entry points stay thin)."""
+"""Hydra glue: the ``project_root`` resolver, paths resolved outside Hydra's run folder, and the builders entry
+points share (each through ``settings.settings_from``, the one way config nodes become settings)."""
 
 from __future__ import annotations
 
@@ -13,6 +13,7 @@ from lsp_torch.perception.features import FeatureParams
 from lsp_torch.perception.rgbd import DepthParams
 from lsp_torch.perception.scene import Perceiver
 from lsp_torch.perception.segmentation import SegmentationParams
+from lsp_torch.settings import settings_from
 
 __all__ = ["PROJECT_ROOT", "register_resolvers", "resolve_path", "data_root", "corpus_from_cfg", "gold_lexicon_path",
            "perceiver_from_cfg", "generator_settings", "validate_train_cfg"]
@@ -80,9 +81,9 @@ def gold_lexicon_path(cfg: DictConfig) -> Path:
 
 def perceiver_from_cfg(cfg: DictConfig) -> Perceiver:
     seg = cfg.segmentation
-    params = SegmentationParams(**OmegaConf.to_container(seg.params, resolve=True)) if "params" in seg else None
-    feats = FeatureParams(**OmegaConf.to_container(cfg.features, resolve=True))  # type: ignore[arg-type]
-    depth = DepthParams(**OmegaConf.to_container(seg.depth, resolve=True)) if "depth" in seg else None  # type: ignore[arg-type]
+    params = settings_from(SegmentationParams, seg.params) if "params" in seg else None
+    feats = settings_from(FeatureParams, cfg.features)
+    depth = settings_from(DepthParams, seg.depth) if "depth" in seg else None
     cache = resolve_path(cfg.paths.cache_dir) if cfg.paths.get("cache_dir") else None
     return Perceiver(mode=seg.mode, segmentation=params, features=feats, match_iou=seg.match_iou, cache_dir=cache,
                      depth=depth)  # fmt: skip

@@ -35,6 +35,7 @@ from lsp_torch.perception.scene import PerceivedScene
 from lsp_torch.run_folder import WriterLock, check_fold, clear_fold, record_fold, watch_parent
 from lsp_torch.semantics.lexicon import induce_lexicon
 from lsp_torch.semantics.tokens import Token, known_tokens, remember_tokens, tokenize_many
+from lsp_torch.settings import settings_from
 
 __all__ = ["train", "check_run", "prepare", "fold_model_path", "load_fold_model", "model_settings", "trainer_settings",
            "METRIC"]  # fmt: skip
@@ -52,18 +53,7 @@ def seed_everything(seed: int) -> None:
 
 
 def model_settings(cfg: DictConfig) -> ModelSettings:
-    m = cfg.model
-    return ModelSettings(
-        determiners=m.determiners,
-        reading=m.reading,
-        soft_penalty=float(m.get("soft_penalty", 1.0)),
-        one_object=bool(m.one_object),
-        k_train=int(m.k_train),
-        k_test=int(m.k_test),
-        beam=int(cfg.parser.beam),
-        rules=tuple(cfg.parser.rules),
-        init_weights=dict(OmegaConf.to_container(cfg.parser.init_weights)),  # type: ignore[arg-type]
-    )
+    return settings_from(ModelSettings, cfg.model, cfg.parser)
 
 
 def block_powers(cfg: DictConfig) -> dict[str, float] | None:
@@ -73,12 +63,7 @@ def block_powers(cfg: DictConfig) -> dict[str, float] | None:
 
 
 def trainer_settings(cfg: DictConfig) -> TrainerSettings:
-    t = cfg.trainer
-    return TrainerSettings(
-        epochs=int(t.epochs), batch_size=int(t.batch_size), lr=float(t.lr), l2=float(t.l2), optimizer=t.optimizer,
-        reparse_every=int(t.reparse_every), seed=int(cfg.seed), progress=bool(t.progress), eval_every=int(t.eval_every),
-        eval_train_limit=int(t.get("eval_train_limit", 0)), average=bool(t.get("average", False)),
-    )  # fmt: skip
+    return settings_from(TrainerSettings, cfg.trainer, seed=cfg.seed)
 
 
 def fold_model_path(run_dir: Path, fold: int) -> Path:

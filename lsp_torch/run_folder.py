@@ -36,6 +36,11 @@ NOT_DECIDING = ("run_dir", "n_jobs", "fold_subset", "paths", "logger", "trainer.
                 "trainer.overwrite", "data.generator.workers", "hparams_search", "experiment")  # fmt: skip
 #: Keys whose values are paths, compared after resolving them (the same corpus seen from another folder).
 PATH_KEYS = ("data.root", "data.gold_lexicon")
+#: Keys added to the config after runs were saved, with the value that does what runs without them did: a
+#: saved run that lacks one matches a config that holds this value.
+ADDED_KEYS = {"model.soft_penalty": 1.0, "data.generator.scene.same_colour_stacks": 0.0,
+              "segmentation.depth.ransac_points": 4000, "segmentation.depth.floor_snap": 0.02,
+              "segmentation.depth.touch_px": 5, "segmentation.depth.behind_overlap": 0.7}
 #: Files of a fold that ``trainer.overwrite=true`` removes.
 FOLD_FILES = ("model.pt", "checkpoint.pt", FINGERPRINT_FILE, "lexicon.json", "config.yaml")
 
@@ -72,7 +77,7 @@ def fingerprint(cfg: DictConfig | Mapping[str, Any]) -> dict[str, Any]:
 def first_difference(saved: Mapping[str, Any], asked: Mapping[str, Any]) -> str | None:
     """``key: saved X, asked Y`` for the first key (in the asked config's order) whose values differ."""
     for key in [*asked, *(k for k in saved if k not in asked)]:
-        a, s = asked.get(key, "<unset>"), saved.get(key, "<unset>")
+        a, s = asked.get(key, "<unset>"), saved.get(key, ADDED_KEYS.get(key, "<unset>"))
         if a != s:
             return f"{key}: saved {s!r}, asked {a!r}"
     return None

@@ -162,3 +162,17 @@ def test_normalisation_of_one_segment_scenes_is_finite():
         norm = FeatureNormalizer.fit([one(), one(), one()])
         cat, rel = norm(one())
     assert torch.isfinite(cat).all() and torch.isfinite(rel).all() and not rel.any()
+
+
+def test_a_scene_with_nan_features_stops_training_with_its_name_and_leaves_the_weights():
+    from lsp_torch.learning.trainer import subgradient_step
+
+    scenes, instances = _world(4)
+    model = _model(instances, scenes)
+    scenes["2"].cat[1, 0] = float("nan")
+    before = [w.detach().clone() for w in model.parameters()]
+    optimizer = torch.optim.SGD(model.parameters(), lr=0.1)
+    with pytest.raises(FloatingPointError, match="scene '2': its classifier scores are not finite"):
+        subgradient_step(model, optimizer, instances, lambda i: model.candidates(i.tokens, 2), scenes.__getitem__,
+                         0.1, InferenceStats())  # fmt: skip
+    assert all(torch.equal(a, b) for a, b in zip(before, model.parameters(), strict=True))

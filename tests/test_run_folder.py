@@ -40,6 +40,14 @@ def test_fingerprint_ignores_where_and_how_but_not_what(tmp_path: Path) -> None:
                                                                                        "trainer.lr=0.5"])))
 
 
+def test_a_key_added_since_a_run_was_saved_matches_only_the_value_that_does_what_the_run_did() -> None:
+    asked = fingerprint(_cfg(["data=gre3d3"]))
+    saved = {k: v for k, v in asked.items() if k != "model.soft_penalty"}  # a run saved before the key existed
+    assert first_difference(saved, asked) is None
+    other = fingerprint(_cfg(["data=gre3d3", "model.soft_penalty=2.0"]))
+    assert first_difference(saved, other) == "model.soft_penalty: saved 1.0, asked 2.0"
+
+
 def test_a_run_folder_of_another_config_is_refused_until_overwritten(small_corpus: Path, tmp_path: Path) -> None:
     base, run = _base(small_corpus, tmp_path), tmp_path / "run"
     first = train(_cfg(base), run)

@@ -270,11 +270,19 @@ def test_data_synthetic_generates_on_first_use_and_reuses_the_cache(tmp_path: Pa
         assert compose("train").data.name == "synthetic"  # python train.py with no arguments
 
 
-def test_unknown_generator_settings_are_refused() -> None:
+def test_generator_settings_come_whole_from_the_config() -> None:
+    from omegaconf import OmegaConf
+
+    node = OmegaConf.to_container(OmegaConf.load(PROJECT_ROOT / "conf" / "data" / "synthetic.yaml").generator)
+    assert GeneratorSettings.from_dict(node) == GeneratorSettings()  # the dataclass's defaults are conf's
     with pytest.raises(ValueError, match="unknown speakers"):
-        GeneratorSettings.from_dict({"speakers": {"nobody": 1.0}})
-    with pytest.raises(ValueError, match="unknown synthetic generator settings"):
-        GeneratorSettings.from_dict({"scenez": 3})
+        GeneratorSettings.from_dict({**node, "speakers": {"nobody": 1.0}})
+    with pytest.raises(ValueError, match=r"unknown settings \['scenez'\]"):
+        GeneratorSettings.from_dict({**node, "scenez": 3})
+    with pytest.raises(ValueError, match=r"generator settings.scene: unknown settings \['colours'\]"):
+        GeneratorSettings.from_dict({**node, "scene": {**node["scene"], "colours": ["red"]}})
+    with pytest.raises(ValueError, match="GeneratorSettings.asr_error: not in the config"):
+        GeneratorSettings.from_dict({k: v for k, v in node.items() if k != "asr_error"})
 
 
 def test_jobs_asking_for_the_same_corpus_at_once_generate_it_once(tmp_path: Path) -> None:

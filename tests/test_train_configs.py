@@ -56,9 +56,39 @@ def test_every_config_composes(group, option):
 def test_settings_defaults_are_the_configs():
     """The settings dataclasses hold no defaults of their own: a test, a notebook or the interactive learner that
     builds one with defaults gets what ``python train.py`` gets."""
+    from lsp_torch.config import perceiver_from_cfg
+    from lsp_torch.evaluation.generation import generation_settings
+    from lsp_torch.generation.search import GenerationSettings
+    from lsp_torch.interactive.learner import OnlineSettings
+    from lsp_torch.perception.features import FeatureParams
+    from lsp_torch.perception.rgbd import DepthParams
+    from lsp_torch.perception.segmentation import SegmentationParams
+    from lsp_torch.settings import settings_from
+
     cfg = _cfg([])
     assert TrainerSettings() == trainer_settings(cfg)
     assert ModelSettings() == model_settings(cfg)
+    perceiver = perceiver_from_cfg(cfg)
+    assert (SegmentationParams(), FeatureParams(), DepthParams()) == (perceiver.segmentation, perceiver.features,
+                                                                      perceiver.depth)  # fmt: skip
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        interact, generate = compose("interact"), compose("generate", overrides=["run_dir=x"])
+    assert GenerationSettings() == generation_settings(generate)  # the interactive page lowers two word counts
+    assert OnlineSettings() == settings_from(OnlineSettings, interact.online, interact.parser, seed=interact.seed)
+
+
+def test_a_setting_missing_from_the_config_is_an_error_not_a_hidden_default():
+    from omegaconf import OmegaConf, open_dict
+
+    from lsp_torch.errors import ConfigError
+
+    cfg = _cfg([])
+    with open_dict(cfg):
+        del cfg.trainer["l2"]
+    with pytest.raises(ConfigError, match=r"TrainerSettings.l2: not in the config \(looked in trainer\)"):
+        trainer_settings(cfg)
+    with pytest.raises(ConfigError, match="TrainerSettings.epochs='four': must be int"):
+        trainer_settings(OmegaConf.merge(_cfg([]), {"trainer": {"epochs": "four"}}))
 
 
 def test_hparams_search_composes():

@@ -2,6 +2,7 @@
 name: lsp_det
 determiners: lsp_det
 reading: literal
+soft_penalty: 1.0  # ρ, the price of each segment off "exactly one" (the soft reading only)
 one_object: true   # predict the highest-scoring denotation of exactly one object (section VII-B)
 k_train: 6         # parses per utterance in training
 k_test: 6

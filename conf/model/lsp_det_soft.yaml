@@ -4,4 +4,3 @@ defaults:
   - _self_
 name: lsp_det_soft
 reading: soft
-soft_penalty: 1.0

@@ -33,3 +33,7 @@ depth:
   min_area: 150
   max_aspect: 10.0
   max_depth: 3.0
+  ransac_points: 4000   # points sampled for the table plane search
+  floor_snap: 0.02      # m; a box starting lower reaches down to the table
+  touch_px: 5           # px; square grown by when testing that parts touch
+  behind_overlap: 0.7   # share of the narrower part's width shared by parts one behind the other

@@ -257,6 +257,14 @@ def load_corpus(root: str | Path, check_images: bool = True) -> Corpus:
     if check_images:
         _check_images(scenes)
     path = root / "descriptions.csv"
+    examples, skipped = _read_descriptions(path, scenes)
+    if skipped:
+        log.warning("%s: %d row(s) skipped, %d read", path, len(skipped), len(examples))
+    return Corpus(root=root, name=name, scenes=scenes, examples=examples, skipped=skipped)
+
+
+def _read_descriptions(path: Path, scenes: dict[str, Scene]) -> tuple[list[Example], list[SkippedRow]]:
+    """The usable rows of ``descriptions.csv`` as examples, and the rows skipped (each with its reason)."""
     try:
         raw = path.read_bytes().decode("latin-1")
     except FileNotFoundError as e:
@@ -309,6 +317,4 @@ def load_corpus(root: str | Path, check_images: bool = True) -> Corpus:
                 point=_point(cell(row, c_opt["point_x"]), cell(row, c_opt["point_y"])),
             )
         )
-    if skipped:
-        log.warning("%s: %d row(s) skipped, %d read", path, len(skipped), len(examples))
-    return Corpus(root=root, name=name, scenes=scenes, examples=examples, skipped=skipped)
+    return examples, skipped

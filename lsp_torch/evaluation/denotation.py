@@ -153,6 +153,20 @@ def _picks(result: dict) -> list[int | None]:
     return [p["predicted"][0] if len(p["predicted"]) == 1 else None for p in result["predictions"]]
 
 
+def _tables(t1: dict[str, list[float]], t2: dict[str, list[float]], rel: dict[str, list[tuple[float, int]]],
+            sizes: list[int]) -> dict[str, Any]:  # fmt: skip
+    """Tables I and II from per-fold accuracies (weighted by the folds' sizes), relational accuracy, and each
+    variant's margin over the language-free baseline."""
+    report: dict[str, Any] = {
+        "table1": {k: _table(v, sizes) for k, v in t1.items()},
+        "table2": {k: _table(v, sizes) for k, v in t2.items()},
+        "relational": {v: sum(a * n for a, n in rs) / max(sum(n for _, n in rs), 1) for v, rs in rel.items()},
+    }
+    report["over_no_language"] = {v: report["table1"][v]["overall"] - report["table1"]["no_language"]["overall"]
+                                  for v in rel}  # fmt: skip
+    return report
+
+
 def denotation_task(cfg: DictConfig) -> dict:
     """Tables I and II with the baselines and probes, and the all-objects evaluation (``task.tables=false``:
     the all-objects evaluation alone, as ``task=all_objects``)."""
@@ -201,13 +215,7 @@ def denotation_task(cfg: DictConfig) -> dict:
         t2["svm"].append(svm.fit(train_np, features).accuracy(test_np, features))
         t2["no_language"].append(prior.accuracy(test_np, features))
         t2["random"].append(random_accuracy(test_np, features))
-    report: dict[str, Any] = {}
-    if tables:
-        report["table1"] = {k: _table(v, sizes) for k, v in t1.items()}
-        report["table2"] = {k: _table(v, sizes) for k, v in t2.items()}
-        report["relational"] = {v: sum(a * n for a, n in rs) / max(sum(n for _, n in rs), 1) for v, rs in rel.items()}
-        report["over_no_language"] = {v: report["table1"][v]["overall"] - report["table1"]["no_language"]["overall"]
-                                      for v in variants}  # fmt: skip
+    report = _tables(t1, t2, rel, sizes) if tables else {}
     report["all_objects"] = every.report()
     report.update({
         "split": cfg.split,

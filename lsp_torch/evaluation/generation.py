@@ -31,6 +31,7 @@ from lsp_torch.experiment import load_fold_model, prepare
 from lsp_torch.generation.incremental import describe_annotated
 from lsp_torch.generation.search import GenerationSettings, Generator, fit_generator
 from lsp_torch.learning.data import make_instances
+from lsp_torch.settings import settings_from
 
 __all__ = ["generation_task", "generation_settings", "target_patterns"]
 
@@ -39,15 +40,7 @@ VARIANTS = ("lsp_det", "lsp")
 
 
 def generation_settings(cfg: DictConfig) -> GenerationSettings:
-    g = cfg.generation
-    return GenerationSettings(
-        mode=g.mode, depth=int(g.depth), max_adjectives=int(g.max_adjectives),
-        phrases_per_segment=int(g.phrases_per_segment), target_articles=tuple(g.target_articles),
-        landmark_articles=tuple(g.landmark_articles), max_checks=int(g.max_checks),
-        max_phrase_checks=int(g.max_phrase_checks), lm_interpolation=float(g.lm_interpolation),
-        min_count=int(g.min_count), min_relation_count=int(g.min_relation_count), prefilter=bool(g.prefilter),
-        lsp_weight=float(g.lsp_weight), relation_weight=float(g.relation_weight), solver=str(g.solver),
-    )  # fmt: skip
+    return settings_from(GenerationSettings, cfg.generation)
 
 
 def target_patterns(corpus: Corpus) -> dict[tuple[str, str], list[set[str]]]:
@@ -116,7 +109,48 @@ def _tune(gen: Generator, targets: list[tuple[str, str, int]], corpus: Corpus, p
             "unique_on_training_scenes": best[0][0], "targets": len(targets)}  # type: ignore[index]  # fmt: skip
 
 
+def _generate(gen: Generator, model: str, fold: int, todo: list[tuple[str, str, int]], corpus: Corpus,
+              perceived: dict, gold: GoldLexicon, patterns: dict[tuple[str, str], list[set[str]]],
+              ) -> tuple[list[tuple[Judgement, float, float | None]], list[dict[str, Any]], list[float]]:  # fmt: skip
+    """One model's description of each ``(scene, object, weight)`` in ``todo`` (the targets people and the
+    Incremental Algorithm are judged on), judged: rows for Table III, the listed descriptions, and the seconds
+    each took. An object without a segment is a miss."""
+    rows, listed, seconds = [], [], []
+    for sid, obj, weight in todo:
+        scene, p = corpus.scenes[sid], perceived[sid]
+        seg = p.segment_of(obj)
+        d = None
+        if seg is not None:
+            t0 = time.perf_counter()
+            d = gen.describe(p.features, seg)
+            seconds.append(time.perf_counter() - t0)
+        text = d.text if d is not None else ""
+        j = judge(text, scene, obj, gold) if text else miss()
+        dice_ = _dice(j, patterns.get((sid, obj)))
+        rows.append((j, weight, (dice_ and 0.0) if not text else dice_))  # a miss shares nothing
+        listed.append({"scene": sid, "target": obj, "model": model, "fold": fold, "text": text, "examples": weight,
+                       "lsp_unique": bool(d and d.unique), "judged": _verdict(j)})  # fmt: skip
+    return rows, listed, seconds
+
+
+def _incremental(fold: int, todo: list[tuple[str, str, int]], corpus: Corpus, gold: GoldLexicon,
+                 patterns: dict[tuple[str, str], list[set[str]]],
+                 ) -> tuple[list[tuple[Judgement, float, float | None]], list[dict[str, Any]]]:  # fmt: skip
+    """The Incremental Algorithm's description of each object in ``todo`` from the annotation, judged."""
+    rows, listed = [], []
+    for sid, obj, weight in todo:
+        scene = corpus.scenes[sid]
+        ia = describe_annotated(scene, obj).text
+        j = judge(ia, scene, obj, gold)
+        rows.append((j, weight, _dice(j, patterns.get((sid, obj)))))
+        listed.append({"scene": sid, "target": obj, "model": "incremental", "fold": fold, "text": ia,
+                       "examples": weight})  # fmt: skip
+    return rows, listed
+
+
 def generation_task(cfg: DictConfig) -> dict[str, Any]:
+    """Table III: each model's description of each held-out target (``task.objects=all``: every annotated
+    object), judged beside people's and the Incremental Algorithm's."""
     from lsp_torch.evaluation.denotation import ensure_variants
 
     run_dir = resolve_path(cfg.run_dir) if cfg.get("run_dir") else resolve_path(cfg.paths.output_dir) / "denotation"
@@ -153,28 +187,13 @@ def generation_task(cfg: DictConfig) -> dict[str, Any]:
                 train_targets, _ = _objects(corpus, fold.train, False)
                 tuned.setdefault(v, []).append({"fold": fold.index,
                                                 **_tune(gen, train_targets, corpus, perceived, gold, tune)})
-            for sid, obj, weight in todo:  # the targets people and the Incremental Algorithm are judged on
-                scene, p = corpus.scenes[sid], perceived[sid]
-                seg = p.segment_of(obj)
-                d = None
-                if seg is not None:
-                    t0 = time.perf_counter()
-                    d = gen.describe(p.features, seg)
-                    seconds.append(time.perf_counter() - t0)
-                text = d.text if d is not None else ""
-                j = judge(text, scene, obj, gold) if text else miss()
-                dice_ = _dice(j, patterns.get((sid, obj)))
-                rows[v].append((j, weight, (dice_ and 0.0) if not text else dice_))  # a miss shares nothing
-                descriptions.append({"scene": sid, "target": obj, "model": v, "fold": fold.index, "text": text,
-                                     "examples": weight, "lsp_unique": bool(d and d.unique),
-                                     "judged": _verdict(j)})  # fmt: skip
-        for sid, obj, weight in todo:
-            scene = corpus.scenes[sid]
-            ia = describe_annotated(scene, obj).text
-            j = judge(ia, scene, obj, gold)
-            rows["incremental"].append((j, weight, _dice(j, patterns.get((sid, obj)))))
-            descriptions.append({"scene": sid, "target": obj, "model": "incremental", "fold": fold.index,
-                                 "text": ia, "examples": weight})  # fmt: skip
+            judged, listed, took = _generate(gen, v, fold.index, todo, corpus, perceived, gold, patterns)
+            rows[v] += judged
+            descriptions += listed
+            seconds += took
+        judged, listed = _incremental(fold.index, todo, corpus, gold, patterns)
+        rows["incremental"] += judged
+        descriptions += listed
     seconds.sort()
     return {
         "table3": {k: aggregate(v) for k, v in rows.items()},

@@ -97,6 +97,11 @@ def _referent_phrase(toks: Sequence[Token]) -> tuple[int, int]:
     return 0, 0
 
 
+#: Word counts per role: every analysis, noun-phrase heads, referent heads, modifiers, relation phrase spans.
+_RoleCounts = tuple[dict[str, Counter[Token]], dict[str, Counter[Token]], Counter[str], dict[str, Counter[Token]],
+                    Counter[tuple[str, ...]]]
+
+
 def build_vocabulary(
     utterances: Sequence[Sequence[Token]],
     lexicon: Lexicon,
@@ -110,6 +115,33 @@ def build_vocabulary(
     category predicate in the lexicon, looked up (and later generated) with the tag the word had in that role;
     "can", which the tagger mostly calls AUX in fragments ("the blue can"), counts as the noun the lexicon
     knows."""
+    analyses, heads, referents, modifiers, spans = _count_roles(utterances, lexicon)
+    tokens = {w: c.most_common(1)[0][0] for w, c in analyses.items()}
+
+    def mostly(role: dict[str, Counter[Token]], w: str) -> bool:
+        """Seen ``min_count`` times in the role, and in it at least half the times it was tagged a content word:
+        "right" heads "the one on the right" now and then, but mostly sits inside "to the right of"."""
+        n = sum(role[w].values())
+        content = sum(c for t, c in analyses[w].items() if t.pos in CONTENT_TAGS)
+        return n >= min_count and 2 * n >= content
+
+    def in_role(role: dict[str, Counter[Token]], w: str) -> Token:
+        return role[w].most_common(1)[0][0]
+
+    nouns = {w: p for w in heads
+             if mostly(heads, w) and referents[w] >= min_count
+             and (p := _category_predicate(lexicon, in_role(heads, w), "N"))}  # fmt: skip
+    adjectives = {w: p for w in modifiers
+                  if mostly(modifiers, w)
+                  and (p := _category_predicate(lexicon, in_role(modifiers, w), "N/N"))}  # fmt: skip
+    tokens |= {w: in_role(heads, w) for w in nouns} | {w: in_role(modifiers, w) for w in adjectives}
+    phrases = [(p, n) for p, n in spans.most_common() if n >= min_relation_count][:max_relation_phrases]
+    return Vocabulary(nouns, adjectives, phrases, tokens)
+
+
+def _count_roles(utterances: Sequence[Sequence[Token]], lexicon: Lexicon) -> _RoleCounts:
+    """How often each word was seen at all, as a noun phrase's head, as the referent's head and as a modifier,
+    and how often each relation phrase was seen between a referent and a landmark."""
     analyses: dict[str, Counter[Token]] = defaultdict(Counter)
     heads: dict[str, Counter[Token]] = defaultdict(Counter)
     referents: Counter[str] = Counter()
@@ -142,24 +174,4 @@ def build_vocabulary(
                 spans[tuple(t.text.lower() for t in toks[i:j])] += 1
                 noun_phrase(toks[j + 1 : head + 1])
                 break
-    tokens = {w: c.most_common(1)[0][0] for w, c in analyses.items()}
-
-    def mostly(role: dict[str, Counter[Token]], w: str) -> bool:
-        """Seen ``min_count`` times in the role, and in it at least half the times it was tagged a content word:
-        "right" heads "the one on the right" now and then, but mostly sits inside "to the right of"."""
-        n = sum(role[w].values())
-        content = sum(c for t, c in analyses[w].items() if t.pos in CONTENT_TAGS)
-        return n >= min_count and 2 * n >= content
-
-    def in_role(role: dict[str, Counter[Token]], w: str) -> Token:
-        return role[w].most_common(1)[0][0]
-
-    nouns = {w: p for w in heads
-             if mostly(heads, w) and referents[w] >= min_count
-             and (p := _category_predicate(lexicon, in_role(heads, w), "N"))}  # fmt: skip
-    adjectives = {w: p for w in modifiers
-                  if mostly(modifiers, w)
-                  and (p := _category_predicate(lexicon, in_role(modifiers, w), "N/N"))}  # fmt: skip
-    tokens |= {w: in_role(heads, w) for w in nouns} | {w: in_role(modifiers, w) for w in adjectives}
-    phrases = [(p, n) for p, n in spans.most_common() if n >= min_relation_count][:max_relation_phrases]
-    return Vocabulary(nouns, adjectives, phrases, tokens)
+    return analyses, heads, referents, modifiers, spans

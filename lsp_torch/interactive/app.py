@@ -42,6 +42,7 @@ from lsp_torch.learning.model import LSPModel
 from lsp_torch.learning.normalizer import FeatureNormalizer
 from lsp_torch.perception.features import SceneFeatures
 from lsp_torch.perception.scene import Perceiver, read_image
+from lsp_torch.settings import settings_from
 
 __all__ = ["Interaction", "build_interaction", "create_app", "NOTHING"]
 
@@ -221,6 +222,8 @@ def _quote(value: Any, limit: int = 80) -> str:
 
 
 def create_app(interaction: Interaction) -> FastAPI:
+    """The page and its API over one interaction. Longer than 60 lines on purpose: FastAPI's routes are
+    closures declared in one place, each two lines that hand a request to ``Interaction``."""
     app = FastAPI(title="lsp_torch interactive", docs_url=None, redoc_url=None)
     page = resources.files("lsp_torch.interactive").joinpath("static/index.html").read_text(encoding="utf-8")
 
@@ -331,9 +334,7 @@ def build_interaction(cfg: DictConfig) -> Interaction:
             return logged[key]
 
     o = cfg.online
-    settings = OnlineSettings(steps=int(o.steps), replay=int(o.replay), lr=float(o.lr), l2=float(o.l2),
-                              min_tag_share=float(cfg.parser.min_tag_share),
-                              noun_categories=tuple(cfg.parser.noun_categories), seed=int(cfg.seed))  # fmt: skip
+    settings = settings_from(OnlineSettings, o, cfg.parser, seed=cfg.seed)
     checkpoint = log_dir / CHECKPOINT
     if checkpoint.is_file():
         learner = OnlineLearner.restore(checkpoint, cfg.solver.name, settings, generation_settings(cfg), features)

@@ -130,6 +130,9 @@ def subgradient_step(
     for inst in batch:
         if inst.scene_id not in scores:
             scores[inst.scene_id] = model.scene_scores(features(inst.scene_id))
+            if not all(bool(torch.isfinite(t).all()) for t in scores[inst.scene_id]):
+                raise FloatingPointError(f"scene {inst.scene_id!r}: its classifier scores are not finite (NaN "
+                                         "or infinite features, or weights that diverged); nothing was updated")
         cat, rel = scores[inst.scene_id]
         h = hinge_terms(model, inst, candidates(inst), cat, rel, stats)
         weight += inst.weight

@@ -28,6 +28,7 @@ class DepthParams:
 
     plane_tolerance: float = 0.008  # metres from the table plane that still count as table
     ransac_iterations: int = 200
+    ransac_points: int = 4000  # points sampled from the cloud for the plane search (a fixed draw: seed 0)
     depth_step: float = 0.012  # max depth difference of neighbours, per metre of depth
     color_step: float = 10.0  # max Lab distance of neighbouring pixels grown into one region
     hue_degrees: float = 14.0  # max hue difference of adjacent regions that merge
@@ -36,6 +37,9 @@ class DepthParams:
     min_area: int = 150
     max_aspect: float = 10.0
     max_depth: float = 3.0  # metres; segments farther away are dropped when the user's depth is not known
+    floor_snap: float = 0.02  # metres; a 3D box starting lower than this reaches down to the table
+    touch_px: int = 5  # px; the square that regions are grown by when testing that two parts touch in the image
+    behind_overlap: float = 0.7  # share of the narrower part's width two parts share when one stands behind the other
 
 
 @dataclass(frozen=True)
@@ -60,7 +64,7 @@ def fit_table(points: np.ndarray, valid: np.ndarray, p: DepthParams) -> TableFra
     """The dominant plane (deterministic RANSAC, refined by least squares on its inliers), as a table frame."""
     rng = np.random.default_rng(0)
     pts = points[valid]
-    sample = pts[rng.choice(len(pts), size=min(len(pts), 4000), replace=False)]
+    sample = pts[rng.choice(len(pts), size=min(len(pts), p.ransac_points), replace=False)]
     best, best_count = None, -1
     for _ in range(p.ransac_iterations):
         a, b, c = sample[rng.choice(len(sample), 3, replace=False)]
@@ -109,6 +113,29 @@ def segment_rgbd(
     local = frame.to_table(pts)
     fg = valid & (local[..., 1] > p.plane_tolerance)
     lab = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2LAB).astype(np.float64)
+    region, pairs = _depth_regions(fg, z, lab, p)
+    if region.max() < 0:
+        return [], frame
+    objects = _merge_by_hue(region, pairs, lab, p).reshape(z.shape)
+    parts = [_Part(objects == g, lab, local, p.touch_px) for g in np.unique(objects[objects >= 0])]
+    limit = user_depth if user_depth is not None else p.max_depth
+    segments = []
+    for part in _merge_parts(parts, p):
+        if np.median(z[part.mask]) > limit:
+            continue  # behind the user
+        ys, xs = np.nonzero(part.mask)
+        box = (int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1))
+        lo, hi = part.lo.copy(), part.hi.copy()
+        lo[1] = 0.0 if lo[1] < p.floor_snap else lo[1]  # objects on the table reach down to it
+        box3d = (tuple(float(v) for v in lo), tuple(float(v) for v in hi))
+        segments.append(Segment(box=box, mask=part.mask, source="auto", box3d=box3d))
+    segments = filter_boxes(segments, p.min_area, p.max_aspect)
+    return sorted(segments, key=lambda s: (s.box[0] + s.box[2] / 2, s.box[1])), frame
+
+
+def _depth_regions(fg: np.ndarray, z: np.ndarray, lab: np.ndarray, p: DepthParams) -> tuple[np.ndarray, np.ndarray]:
+    """Regions grown over foreground neighbours near in depth and in colour (flat labels, -1 for background
+    and for specks under ``min_region``), and the pairs of regions that touch in depth."""
     h, w = z.shape
     idx = np.arange(h * w).reshape(h, w)
     rows, cols, adj_r, adj_c = [], [], [], []
@@ -121,65 +148,51 @@ def segment_rgbd(
         rows.append(r), cols.append(c)
         r, c = _edges(near, idx, dy, dx)
         adj_r.append(r), adj_c.append(c)
-    n_pix = h * w
     r, c = np.concatenate(rows), np.concatenate(cols)
-    graph = coo_matrix((np.ones(len(r), np.int8), (r, c)), shape=(n_pix, n_pix))
+    graph = coo_matrix((np.ones(len(r), np.int8), (r, c)), shape=(h * w, h * w))
     _, labels = connected_components(graph, directed=False)
     labels = np.where(fg.reshape(-1), labels, -1)
     ids, counts = np.unique(labels[labels >= 0], return_counts=True)
     keep = ids[counts >= p.min_region]
     remap = np.full(labels.max() + 2, -1)
     remap[keep] = np.arange(len(keep))
-    region = remap[labels]  # -1: background or a dropped speck
-    n_reg = len(keep)
-    if n_reg == 0:
-        return [], frame
-    # Mean chroma (a, b) of each region, and which regions touch in depth.
+    region = remap[labels]
+    ar, ac = region[np.concatenate(adj_r)], region[np.concatenate(adj_c)]
+    touch = (ar >= 0) & (ac >= 0) & (ar != ac)
+    pairs = np.unique(np.stack([ar[touch], ac[touch]], 1), axis=0) if touch.any() else np.zeros((0, 2), int)
+    return region, pairs
+
+
+def _merge_by_hue(region: np.ndarray, pairs: np.ndarray, lab: np.ndarray, p: DepthParams) -> np.ndarray:
+    """Flat object labels (-1 for background): regions joined along touching pairs whose mean chroma (a, b)
+    differ in hue by under ``hue_degrees``."""
+    n_reg = int(region.max()) + 1
     flat_ab = lab.reshape(-1, 3)[:, 1:] - 128.0
     ok = region >= 0
     sums = np.zeros((n_reg, 2))
     np.add.at(sums, region[ok], flat_ab[ok])
-    sizes = np.bincount(region[ok], minlength=n_reg)
-    chroma = sums / sizes[:, None]
-    ar, ac = region[np.concatenate(adj_r)], region[np.concatenate(adj_c)]
-    touch = (ar >= 0) & (ac >= 0) & (ar != ac)
-    pairs = np.unique(np.stack([ar[touch], ac[touch]], 1), axis=0) if touch.any() else np.zeros((0, 2), int)
+    chroma = sums / np.bincount(region[ok], minlength=n_reg)[:, None]
     hue = _hue(chroma)
     dh = np.abs((hue[pairs[:, 0]] - hue[pairs[:, 1]] + 180.0) % 360.0 - 180.0) if len(pairs) else np.zeros(0)
     merge = pairs[dh < p.hue_degrees]
     merge_graph = coo_matrix((np.ones(len(merge)), (merge[:, 0], merge[:, 1])), shape=(n_reg, n_reg))
     _, groups = connected_components(merge_graph, directed=False)
-    objects = np.where(ok, groups[np.clip(region, 0, None)], -1).reshape(h, w)
-    parts = [_Part(objects == g, lab, local) for g in np.unique(objects[objects >= 0])]
-    parts = _merge_parts(parts, p)
-    limit = user_depth if user_depth is not None else p.max_depth
-    segments = []
-    for part in parts:
-        if np.median(z[part.mask]) > limit:
-            continue  # behind the user
-        ys, xs = np.nonzero(part.mask)
-        box = (int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1))
-        lo, hi = part.lo.copy(), part.hi.copy()
-        lo[1] = 0.0 if lo[1] < 0.02 else lo[1]  # objects on the table reach down to it
-        box3d = (tuple(float(v) for v in lo), tuple(float(v) for v in hi))
-        segments.append(Segment(box=box, mask=part.mask, source="auto", box3d=box3d))
-    segments = filter_boxes(segments, p.min_area, p.max_aspect)
-    return sorted(segments, key=lambda s: (s.box[0] + s.box[2] / 2, s.box[1])), frame
+    return np.where(ok, groups[np.clip(region, 0, None)], -1)
 
 
 class _Part:
     """A merged region: its mask, hue, and the table-frame box of its points."""
 
-    def __init__(self, mask: np.ndarray, lab: np.ndarray, local: np.ndarray) -> None:
+    def __init__(self, mask: np.ndarray, lab: np.ndarray, local: np.ndarray, touch_px: int) -> None:
         self.mask = mask
-        self._lab, self._local = lab, local
+        self._lab, self._local, self._touch = lab, local, touch_px
         self.update()
 
     def update(self) -> None:
         self.hue = float(_hue(self._lab[self.mask][:, 1:].mean(0) - 128.0))
         q = self._local[self.mask]
         self.lo, self.hi = np.percentile(q, 2, axis=0), np.percentile(q, 98, axis=0)
-        self.grown = cv2.dilate(self.mask.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+        self.grown = cv2.dilate(self.mask.astype(np.uint8), np.ones((self._touch, self._touch), np.uint8)).astype(bool)
 
 
 def _merge_parts(parts: list[_Part], p: DepthParams) -> list[_Part]:
@@ -196,7 +209,7 @@ def _merge_parts(parts: list[_Part], p: DepthParams) -> list[_Part]:
                     continue
                 gap = np.maximum(a.lo - b.hi, b.lo - a.hi).max()
                 across = min(a.hi[0], b.hi[0]) - max(a.lo[0], b.lo[0])
-                aligned = across >= 0.7 * min(a.hi[0] - a.lo[0], b.hi[0] - b.lo[0])  # one behind the other
+                aligned = across >= p.behind_overlap * min(a.hi[0] - a.lo[0], b.hi[0] - b.lo[0])  # one behind the other
                 if gap < p.box_gap or (aligned and gap < 2 * p.box_gap):
                     a.mask = a.mask | b.mask
                     a.update()

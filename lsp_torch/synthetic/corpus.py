@@ -27,8 +27,10 @@ from typing import Any
 import cv2
 import numpy as np
 
+from lsp_torch.errors import ConfigError
 from lsp_torch.io import atomic_write_json, atomic_write_text
 from lsp_torch.perception.pointing import frame_hits
+from lsp_torch.settings import refuse_unknown, settings_from
 from lsp_torch.synthetic.render import RenderSettings, render, unoccluded_pixels
 from lsp_torch.synthetic.scenes import Layout, SceneSettings, relations, sample_layout
 from lsp_torch.synthetic.skeleton import TrackSettings, pointing_track, user_position
@@ -59,19 +61,14 @@ class GeneratorSettings:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> GeneratorSettings:
-        d = dict(d)
-        d.pop("workers", None)
-        tup = lambda sub: {k: tuple(v) if isinstance(v, list) else v for k, v in sub.items()}  # noqa: E731
-        scene = SceneSettings(**tup(d.pop("scene", {})))
-        rend = RenderSettings(**tup(d.pop("render", {})))
-        tracks = TrackSettings(**tup(d.pop("tracks", {})))
-        unknown = set(d) - {f for f in cls.__dataclass_fields__}
-        if unknown:
-            raise ValueError(f"unknown synthetic generator settings: {sorted(unknown)}")
+        """The settings of a ``generator`` config node (``conf/data/synthetic.yaml``): every key given, none
+        unknown (``workers`` says how to generate, not what, and is left out)."""
+        d = {k: v for k, v in d.items() if k != "workers"}
+        refuse_unknown(cls, d, "synthetic generator settings")
         bad = set(d.get("speakers", {})) - set(SPEAKERS)
         if bad:
-            raise ValueError(f"unknown speakers {sorted(bad)}; known: {sorted(SPEAKERS)}")
-        return cls(**d, scene=scene, render=rend, tracks=tracks)
+            raise ConfigError(f"unknown speakers {sorted(bad)}; known: {sorted(SPEAKERS)}")
+        return settings_from(cls, d)
 
     def key(self) -> str:
         blob = json.dumps({"v": GENERATOR_VERSION, **asdict(self)}, sort_keys=True, default=list)
