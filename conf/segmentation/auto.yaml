@@ -9,7 +9,7 @@ params:
   min_region: 100
   hue_degrees: 30.0
   cover: 0.976      # between the merges GRE3D3's 20 images accept (>= 0.982) and those that join a ball to a cube of its
-                    # colour in front of it (<= 0.970, GRE3D3 recoloured: python -m lsp_torch.synthetic.same_colour): fitted on both
+                    # colour (< 0.973, GRE3D3 recoloured: python -m lsp_torch.synthetic.same_colour): fitted on both
   gap: 3
   min_area: 150
   max_aspect: 10.0

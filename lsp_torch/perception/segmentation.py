@@ -109,9 +109,11 @@ def _regions(image_bgr: np.ndarray, p: SegmentationParams) -> tuple[np.ndarray, 
     fg = (sat > p.saturation) & bright
     background = background_mask(lab, p)
     if background.any():
+        # Grey foreground stays clear of coloured objects by the outline gap: their anti-aliased rims are grey.
+        near = cv2.dilate(fg.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * p.gap + 1,) * 2))
         kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (p.grey_opening, p.grey_opening))
-        grey = cv2.morphologyEx((~background & bright).astype(np.uint8), cv2.MORPH_OPEN, kernel).astype(bool)
-        fg |= grey
+        grey = (~background & bright & ~near.astype(bool)).astype(np.uint8)
+        fg |= cv2.morphologyEx(grey, cv2.MORPH_OPEN, kernel).astype(bool)
     return _grow(lab, fg, p.color_step), lab
 
 
