@@ -15,6 +15,7 @@ import heapq
 from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from lsp_torch.semantics.ccg import NP, PHRASES, RULES, Category, Rule
 from lsp_torch.semantics.lexicon import LexEntry, Lexicon
@@ -43,6 +44,28 @@ class _Item:
     children: tuple[_Item, ...] = ()
     skipped: Token | None = None
     span: tuple[int, int] = (0, 0)
+
+
+class _Grid(NamedTuple):
+    """One way of building a chart cell: the candidates ``lefts[a]`` (combined with ``rights[b]`` by ``rule``;
+    no ``rights`` for a word's entries or a skipped end word) in score order along each axis, with their
+    tie-breaking positions, the rule's or skip's score ``bonus``, the heap key ``prefix`` of this way, and the
+    skipped word's index (-1: none)."""
+
+    cat: Category
+    rule: Rule | None
+    lefts: list[_Item]
+    rights: list[_Item] | None
+    lpos: list[int]
+    rpos: list[int] | None
+    bonus: float
+    prefix: tuple
+    skip_at: int
+
+
+#: A heap entry: ``(-score, grid prefix, left position, right position, grid index, a, b)``; the order of the
+#: first four fields is the order of exhaustive enumeration, so ties fall as sorting every candidate would.
+_Corner = tuple[float, tuple, object, object, int, int, int]
 
 
 @dataclass(frozen=True)
@@ -191,14 +214,14 @@ class ChartParser:
         rule_bonus: dict[str, float],
         i: int,
         j: int,
-    ) -> tuple[list[tuple], list[tuple]]:
+    ) -> tuple[list[_Corner], list[_Grid]]:
         """The ways of building cell (i, j), each a grid of candidates sorted along its axes (a split, two
         categories and a rule; or a skipped end word and a category), as a heap of their best corners and the
         grids themselves. Heap keys break score ties in the order of exhaustive enumeration (split, left and
         right category, rule, left and right item), so lazy expansion fills the cell as sorting every candidate
         would."""
-        heap: list[tuple] = []
-        cubes: list[tuple] = []
+        heap: list[_Corner] = []
+        cubes: list[_Grid] = []
         for m in range(i + 1, j):
             lefts, rights = groups[(i, m)], groups[(m, j)]
             for ltext, rtext, lci, rci, rule_i, rule, cat in self._pairings(lefts, rights):
@@ -207,7 +230,7 @@ class ChartParser:
                 bonus = rule_bonus[rule.name]
                 prefix = (0, m, lci, rci, rule_i)
                 heap.append((-(litems[0].score + ritems[0].score + bonus), prefix, lpos[0], rpos[0], len(cubes), 0, 0))
-                cubes.append((cat, rule, litems, ritems, lpos, rpos, bonus, prefix, -1))
+                cubes.append(_Grid(cat, rule, litems, ritems, lpos, rpos, bonus, prefix, -1))
         for side, (skip_at, inner) in enumerate(((i, (i + 1, j)), (j - 1, (i, j - 1)))):
             cost = skip_cost[skip_at]
             if cost is None:
@@ -215,7 +238,7 @@ class ChartParser:
             for cat, items, pos in _by_category(chart[inner]).values():
                 prefix = (1, side)
                 heap.append((-(items[0].score + cost), prefix, pos[0], 0, len(cubes), 0, 0))
-                cubes.append((cat, None, items, None, pos, None, cost, prefix, skip_at))
+                cubes.append(_Grid(cat, None, items, None, pos, None, cost, prefix, skip_at))
         heapq.heapify(heap)
         return heap, cubes
 
@@ -235,7 +258,7 @@ class ChartParser:
             self._pairs[key] = got
         return got
 
-    def _fill(self, heap: list[tuple], cubes: list[tuple], tokens: Sequence[Token], span: tuple[int, int]
+    def _fill(self, heap: list[_Corner], cubes: list[_Grid], tokens: Sequence[Token], span: tuple[int, int]
               ) -> list[_Item]:  # fmt: skip
         """The best ``beam`` distinct items of each category, taking candidates best first from the grids and
         building meanings in that order; a grid whose category is full is dropped."""
@@ -290,9 +313,10 @@ class ChartParser:
 
     def _prune(self, items: list[_Item]) -> list[_Item]:
         """A word's entries, the best ``beam`` of each category."""
-        heap, cubes = [], []
+        heap: list[_Corner] = []
+        cubes: list[_Grid] = []
         for cat, group, pos in _by_category(items).values():
             heap.append((-group[0].score, (), pos[0], 0, len(cubes), 0, 0))
-            cubes.append((cat, None, group, None, pos, None, 0.0, (), -1))
+            cubes.append(_Grid(cat, None, group, None, pos, None, 0.0, (), -1))
         heapq.heapify(heap)
         return self._fill(heap, cubes, (), (0, 0))
