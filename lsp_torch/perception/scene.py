@@ -28,7 +28,7 @@ from lsp_torch.perception.segmentation import Segment, SegmentationParams, oracl
 __all__ = ["PerceivedScene", "Perceiver", "read_image", "SEGMENTATION_MODES"]
 
 SEGMENTATION_MODES = ("auto", "oracle")
-CACHE_VERSION = 3
+CACHE_VERSION = 4  # part of the cache key: raise it whenever segmentation or feature code computes something else
 POINTING_MARGIN = 0.005
 
 
