@@ -116,6 +116,8 @@ def test_oracle_mode_uses_annotated_boxes(gre3d3):
 
 @pytest.mark.parametrize("scene_id", ["8", "18", "1", "7"])  # balls in front of / on top of a cube
 def test_a_ball_on_or_in_front_of_a_cube_of_its_colour_stays_apart(gre3d3, scene_id):
+    """GRE3D3 recoloured: the grey foreground must not take coloured objects' grey rims, which joined balls 8
+    and 18 to their cubes in a first version."""
     from lsp_torch.synthetic.same_colour import RELATIONS, recolour
 
     scene = gre3d3.scenes[scene_id]

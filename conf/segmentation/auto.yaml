@@ -8,8 +8,8 @@ params:
   color_step: 18.0
   min_region: 100
   hue_degrees: 30.0
-  cover: 0.976      # between the merges GRE3D3's 20 images accept (>= 0.982) and those that join a ball to a cube of its
-                    # colour (< 0.973, GRE3D3 recoloured: python -m lsp_torch.synthetic.same_colour): fitted on both
+  cover: 0.97       # in the gap between GRE3D3's accepted (>= 0.982) and refused (<= 0.955) merges: fitted on GRE3D3's 20 images;
+                    # GRE3D3 recoloured (python -m lsp_torch.synthetic.same_colour) refuses ball-cube unions at 0.965-0.970
   gap: 3
   min_area: 150
   max_aspect: 10.0

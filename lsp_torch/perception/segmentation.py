@@ -36,7 +36,7 @@ class SegmentationParams:
     color_step: float = 18.0  # max Lab distance between neighbouring pixels of one region
     min_region: int = 100  # regions smaller than this (JPEG slivers along outlines) are ignored
     hue_degrees: float = 30.0  # max angle between mean (a, b) chroma of regions that may merge
-    cover: float = 0.976  # min share of a merged group's convex hull that is foreground
+    cover: float = 0.97  # min share of a merged group's convex hull that is foreground
     gap: int = 3  # outline width bridged when testing adjacency, in pixels
     min_area: int = 150  # specks below this are dropped
     max_aspect: float = 10.0  # boxes with aspect ratio beyond 1:max_aspect are dropped
