@@ -25,7 +25,7 @@ from omegaconf import DictConfig, OmegaConf
 from lsp_torch.errors import InputError
 from lsp_torch.io import atomic_write_json, register_write_guard
 
-__all__ = ["RunFolderError", "WriterLock", "fingerprint", "first_difference", "check_fold", "record_fold",
+__all__ = ["RunFolderError", "WriterLock", "flatten", "fingerprint", "first_difference", "check_fold", "record_fold",
            "clear_fold", "watch_parent"]  # fmt: skip
 
 FINGERPRINT_FILE = "fingerprint.json"
@@ -40,7 +40,10 @@ PATH_KEYS = ("data.root", "data.gold_lexicon")
 #: saved run that lacks one matches a config that holds this value.
 ADDED_KEYS = {"model.soft_penalty": 1.0, "data.generator.scene.same_colour_stacks": 0.0,
               "segmentation.depth.ransac_points": 4000, "segmentation.depth.floor_snap": 0.02,
-              "segmentation.depth.touch_px": 5, "segmentation.depth.behind_overlap": 0.7}
+              "segmentation.depth.touch_px": 5, "segmentation.depth.behind_overlap": 0.7,
+              "trainer.exclusivity.weight": 0.0, "trainer.exclusivity.margin": 1.0,
+              "trainer.exclusivity.min_count": 5, "trainer.exclusivity.tolerance": 0.05,
+              "trainer.exclusivity.function_share": 0.2}
 #: Files of a fold that ``trainer.overwrite=true`` removes.
 FOLD_FILES = ("model.pt", "checkpoint.pt", FINGERPRINT_FILE, "lexicon.json", "config.yaml")
 
@@ -49,12 +52,13 @@ class RunFolderError(InputError):
     """A run folder that holds another configuration's folds, or that another run is writing."""
 
 
-def _flatten(node: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+def flatten(node: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested settings as dotted keys (``{"a": {"b": 1}}`` -> ``{"a.b": 1}``)."""
     out: dict[str, Any] = {}
     for key, value in node.items():
         name = f"{prefix}{key}"
         if isinstance(value, Mapping):
-            out.update(_flatten(value, name + "."))
+            out.update(flatten(value, name + "."))
         else:
             out[name] = value
     return out
@@ -63,7 +67,7 @@ def _flatten(node: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
 def fingerprint(cfg: DictConfig | Mapping[str, Any]) -> dict[str, Any]:
     """The flattened resolved config that decides a fold, paths resolved."""
     container = OmegaConf.to_container(cfg, resolve=True) if isinstance(cfg, DictConfig) else dict(cfg)
-    flat = _flatten(container)  # type: ignore[arg-type]
+    flat = flatten(container)  # type: ignore[arg-type]
     keep = {}
     for key, value in flat.items():
         if any(key == k or key.startswith(k + ".") for k in NOT_DECIDING):

@@ -217,6 +217,26 @@ def test_same_colour_stacks_are_drawn_only_when_asked() -> None:
     assert len(stacks(1.0)) >= 20 and all(top == base for top, base in stacks(1.0))
 
 
+def test_biased_speakers_describe_only_the_target_categories() -> None:
+    g = GeneratorSettings(scenes=6, target_categories=("mug",))
+    plain = GeneratorSettings(scenes=6)
+    for i in range(6):
+        scene = generate_scene(g, i)
+        kinds = {o["id"]: o["type"] for o in scene["entry"]["objects"]}
+        assert scene["rows"] and all(kinds[row[6]] == "mug" for row in scene["rows"])
+    # off, nothing is drawn differently: the corpora cached before the setting existed keep their name and files
+    assert replace(g, target_categories=()).key() == plain.key() != g.key()
+    assert generate_scene(plain, 2)["rows"] == generate_scene(replace(g, target_categories=()), 2)["rows"]
+    with pytest.raises(ValueError, match=r"target_categories \['ball'\] are not among"):
+        GeneratorSettings.from_dict({**_generator_node(), "target_categories": ["ball"]})
+
+
+def _generator_node() -> dict:
+    from omegaconf import OmegaConf
+
+    return OmegaConf.to_container(OmegaConf.load(PROJECT_ROOT / "conf" / "data" / "synthetic.yaml").generator)
+
+
 def test_rgbd_scenes_get_3d_relation_features(synthetic: Path) -> None:
     corpus = load_corpus(synthetic)
     scene = next(s for s in corpus.scenes.values() if any(r == "on-top-of" for _, r, _ in s.relations))

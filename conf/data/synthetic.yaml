@@ -15,6 +15,7 @@ generator:
   asr_error: 0.04          # chance of a speech-recognition error (a word dropped or substituted) per utterance
   min_visible: 250
   min_visible_share: 0.35
+  target_categories: []    # the categories people describe ([]: any object; see data=synthetic_biased)
   workers: 2               # processes that render (not part of the corpus' identity)
   scene:
     categories: [mug, book, bowl, can, box, bottle]

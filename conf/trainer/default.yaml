@@ -6,6 +6,12 @@ optimizer: adagrad   # sgd | adagrad | adam
 reparse_every: 1     # re-run the chart with the current parse weights every n epochs
 eval_every: 1        # held-out and training accuracy every n epochs (0: only at the end of a fold)
 eval_train_limit: 100  # training accuracy on the first n training instances (0: all)
+exclusivity:         # mutual exclusivity of words never said of one object (lsp_torch/learning/exclusivity.py)
+  weight: 0.0        # 0: off, the paper's learner
+  margin: 1.0
+  min_count: 5       # uses (and noun-phrase heads) a word needs before it competes
+  tolerance: 0.05    # co-description share that makes two words compatible: set from the word statistics of the default synthetic corpus's training utterances, where the synonyms are known (cup/mug 0.14, big/large 0.11, little/small 0.14; box/mug 0.01), not from any result
+  function_share: 0.2  # nouns followed by "of" (or tagged adjective) this often are parts of complex prepositions
 average: false       # keep the running average of the parameters over all steps (averaged subgradient)
 resume: false        # continue an interrupted run from its last checkpoint
 overwrite: false     # train anew where the run folder already holds a fold (of any config); else it must match

@@ -28,6 +28,7 @@ from lsp_torch.experiment import check_run, fold_model_path, load_fold_model, pr
 from lsp_torch.learning.data import Instance, make_instances
 from lsp_torch.learning.normalizer import FeatureNormalizer
 from lsp_torch.learning.trainer import evaluate_instances
+from lsp_torch.run_folder import flatten
 from lsp_torch.semantics.phrases import first_noun_phrase
 from lsp_torch.semantics.tokens import tokenize_many
 
@@ -44,7 +45,8 @@ def _variant_cfg(cfg: DictConfig, variant: str) -> DictConfig:
                  f"segmentation={cfg.segmentation.mode}", f"data={cfg.data.name}", f"data.root={data_root(cfg)}",
                  f"data.gold_lexicon={gold_lexicon_path(cfg)}",
                  f"paths.cache_dir={resolve_path(cfg.paths.cache_dir)}", f"solver={cfg.solver.name}"]  # fmt: skip
-    overrides += [f"trainer.{k}={v}" for k, v in cfg.trainer.items() if k not in ("resume", "overwrite")]
+    trainer = flatten(OmegaConf.to_container(cfg.trainer, resolve=True))  # type: ignore[arg-type]
+    overrides += [f"trainer.{k}={v}" for k, v in trainer.items() if k not in ("resume", "overwrite")]
     overrides += list(cfg.task.get("train_overrides", []))
     if GlobalHydra.instance().is_initialized():
         return compose("train", overrides=overrides)
@@ -132,7 +134,7 @@ class _AllObjects:
             self.picked_target[name].append(1.0 / e if target_seg is not None else 0.0)
             self.answers[name].append(None)
 
-    def report(self, sample: int = 40) -> dict[str, Any]:
+    def report(self) -> dict[str, Any]:
         is_target = [r.object_id == self.targets.get(r.scene_id) for r in self.rows]
         no_unique = sum(1 for *_, why in self.skipped if why != "no segment")
         out: dict[str, Any] = {
@@ -142,10 +144,11 @@ class _AllObjects:
         out["no_segment"] = sum(1 for *_, why in self.skipped if why == "no segment")
         out["surface_forms"] = {"values": {f"{a}={v}": w for (a, v), w in self.surface.values.items()},
                                 "relations": self.surface.relations}  # fmt: skip
+        segments = [self.perceived[r.scene_id].segment_of(r.object_id) for r in self.rows]
+        rows = zip(self.rows, is_target, self.folds, segments, strict=True)
         out["rows"] = [{"scene": r.scene_id, "object": r.object_id, "text": r.text, "relational": r.relational,
-                        "target": t, "fold": f, **{n: self.answers[n][i] for n in self.answers}}
-                       for i, (r, t, f) in enumerate(zip(self.rows, is_target, self.folds, strict=True))
-                       if i < sample]  # fmt: skip
+                        "target": t, "fold": f, "segment": s, **{n: self.answers[n][i] for n in self.answers}}
+                       for i, (r, t, f, s) in enumerate(rows)]  # fmt: skip
         return out
 
 

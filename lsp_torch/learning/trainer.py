@@ -28,6 +28,7 @@ from lsp_torch.errors import InputError, first_line
 from lsp_torch.inference.ilp import ProblemKind
 from lsp_torch.io import atomic_torch_save
 from lsp_torch.learning.data import Instance
+from lsp_torch.learning.exclusivity import ExclusivityPrior, ExclusivitySettings, exclusive_pairs
 from lsp_torch.learning.model import Candidate, InferenceStats, LSPModel
 from lsp_torch.perception.features import SceneFeatures
 
@@ -52,6 +53,7 @@ class TrainerSettings:
     eval_every: int = 1
     eval_train_limit: int = 100  # training accuracy on at most this many instances (0: all)
     average: bool = False  # evaluate and keep the running average of the parameters over all steps
+    exclusivity: ExclusivitySettings = ExclusivitySettings()  # words that never describe one object
 
 
 class EpochLogger(Protocol):
@@ -119,10 +121,11 @@ def subgradient_step(
     features: Callable[[str], SceneFeatures],
     l2: float,
     stats: InferenceStats,
+    prior: Callable[[torch.Tensor], torch.Tensor] | None = None,
 ) -> Step:
-    """One minibatch step: the instance-weighted mean structured hinge plus ``λ/2 ‖θ‖²``, differentiated by
-    autograd (the L2 step is taken even when no instance has a hinge term). Used by batch training and by the
-    interactive learner alike."""
+    """One minibatch step: the instance-weighted mean structured hinge plus ``λ/2 ‖θ‖²`` (plus a ``prior`` on
+    each scene's category scores, averaged over the batch's scenes), differentiated by autograd (the L2 step is
+    taken even when no instance has a hinge term). Used by batch training and by the interactive learner alike."""
     optimizer.zero_grad()
     scores: dict[str, tuple[torch.Tensor, torch.Tensor]] = {}  # one forward pass per scene of the batch
     losses = []
@@ -140,6 +143,8 @@ def subgradient_step(
             losses.append(h * inst.weight)
     hinge = torch.stack(losses).sum() / max(weight, 1.0) if losses else torch.zeros(())
     loss = hinge + 0.5 * l2 * sum((w**2).sum() for w in model.l2_weights())
+    if prior is not None and scores:
+        loss = loss + torch.stack([prior(cat) for cat, _ in scores.values()]).mean()
     loss.backward()
     optimizer.step()
     return Step(float(hinge.detach()), weight, len(losses))
@@ -287,6 +292,12 @@ class Trainer:
         s = self.settings
         model = self.model
         cands: dict[tuple, list[Candidate]] = {}
+        prior = None
+        if s.exclusivity.weight > 0:
+            pairs = exclusive_pairs(train, model.lexicon, s.exclusivity)
+            log.info("%s: %d exclusive word pairs: %s", description, len(pairs),
+                     ", ".join(f"{a}/{b}" for a, b in pairs))  # fmt: skip
+            prior = ExclusivityPrior(pairs, model.grounding.cat_index, s.exclusivity)
         for epoch in range(self.start_epoch, s.epochs):
             t0 = time.perf_counter()
             if epoch == self.start_epoch or epoch % s.reparse_every == 0:
@@ -299,7 +310,7 @@ class Trainer:
             for start in bar:
                 batch = [train[i] for i in order[start : start + s.batch_size]]
                 step = subgradient_step(model, self.optimizer, batch, partial(_cached, cands), features.__getitem__,
-                                        s.l2, stats)  # fmt: skip
+                                        s.l2, stats, prior)  # fmt: skip
                 if s.average:
                     self._accumulate()
                 total_loss += step.hinge * step.weight

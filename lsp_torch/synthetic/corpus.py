@@ -32,7 +32,7 @@ from lsp_torch.io import atomic_write_json, atomic_write_text
 from lsp_torch.perception.pointing import frame_hits
 from lsp_torch.settings import refuse_unknown, settings_from
 from lsp_torch.synthetic.render import RenderSettings, render, unoccluded_pixels
-from lsp_torch.synthetic.scenes import Layout, SceneSettings, relations, sample_layout
+from lsp_torch.synthetic.scenes import Layout, PlacedObject, SceneSettings, relations, sample_layout
 from lsp_torch.synthetic.skeleton import TrackSettings, pointing_track, user_position
 from lsp_torch.synthetic.speakers import RELATION_PHRASES, SPEAKERS, describe
 
@@ -40,6 +40,8 @@ __all__ = ["GeneratorSettings", "generate_scene", "generate_corpus", "ensure_cor
 
 log = logging.getLogger(__name__)
 GENERATOR_VERSION = 1  # part of the cache key: raise it whenever the same settings would write other files
+#: Settings added after corpora were cached, at the value that generates what was generated before them.
+NEUTRAL: dict[str, Any] = {"target_categories": ()}
 HEADER = ["subjid", "sceneid", "sceneorder", "desc", "cleaned", "pattern", "target", "track"]
 
 
@@ -55,6 +57,9 @@ class GeneratorSettings:
     asr_error: float = 0.04
     min_visible: int = 250  # pixels; objects hidden more than this are taken off the table
     min_visible_share: float = 0.35
+    #: The categories people describe (empty: any object). With some, each scene has at least one object of
+    #: them and every description is of one, the bias of real corpora, where people are shown few kinds of target.
+    target_categories: tuple[str, ...] = ()
     scene: SceneSettings = field(default_factory=SceneSettings)
     render: RenderSettings = field(default_factory=RenderSettings)
     tracks: TrackSettings = field(default_factory=TrackSettings)
@@ -68,23 +73,40 @@ class GeneratorSettings:
         bad = set(d.get("speakers", {})) - set(SPEAKERS)
         if bad:
             raise ConfigError(f"unknown speakers {sorted(bad)}; known: {sorted(SPEAKERS)}")
+        categories = d.get("scene", {}).get("categories", SceneSettings().categories)
+        strange = set(d.get("target_categories", ())) - set(categories)
+        if strange:
+            raise ConfigError(f"target_categories {sorted(strange)} are not among the scene's categories "
+                              f"{list(categories)}")
         return settings_from(cls, d)
 
     def key(self) -> str:
-        blob = json.dumps({"v": GENERATOR_VERSION, **asdict(self)}, sort_keys=True, default=list)
+        """The corpus' cache name; a setting added later is left out at its neutral value, so that the corpora
+        generated before it keep their folders."""
+        d = {k: v for k, v in asdict(self).items() if k not in NEUTRAL or v != NEUTRAL[k]}
+        blob = json.dumps({"v": GENERATOR_VERSION, **d}, sort_keys=True, default=list)
         return hashlib.sha1(blob.encode()).hexdigest()[:12]
 
 
+def _describable(layout: Layout, g: GeneratorSettings) -> list[PlacedObject]:
+    """The objects of a layout people may be asked to describe."""
+    return [o for o in layout.objects if not g.target_categories or o.category in g.target_categories]
+
+
 def _visible_layout(rng: np.random.Generator, g: GeneratorSettings) -> tuple[Layout, Any]:
-    """A layout whose objects can all be seen, rendered."""
+    """A layout whose objects can all be seen, rendered, with an object people may describe."""
     layout = sample_layout(rng, g.scene)
+    while not _describable(layout, g):  # no draw when every object may be described: corpora stay as they were
+        layout = sample_layout(rng, g.scene)
     while True:
         shot = render(layout, g.render, rng)
         alone = unoccluded_pixels(layout, g.render)
         hidden = [o for i, o in enumerate(layout.objects)
                   if (shot.instance == i).sum() < max(g.min_visible, g.min_visible_share * alone[i])]  # fmt: skip
         if not hidden or len(layout.objects) <= 2:
-            return layout, shot
+            if _describable(layout, g):
+                return layout, shot
+            return _visible_layout(rng, g)  # every describable object was hidden
         gone = {o.id for o in hidden}
         layout.objects = [o for o in layout.objects if o.id not in gone and o.support not in gone]
 
@@ -148,7 +170,8 @@ def generate_scene(g: GeneratorSettings, index: int) -> dict[str, Any]:
     rows, tracks = [], {}
     for k in range(g.descriptions_per_scene):
         speaker = speakers[int(rng.choice(len(speakers), p=weights / weights.sum()))]
-        target = layout.objects[int(rng.integers(len(layout.objects)))]
+        pool = _describable(layout, g)
+        target = pool[int(rng.integers(len(pool)))]
         utt = describe(rng, SPEAKERS[speaker], target, layout.objects, rels, g.relational_share, g.asr_error)
         dwell = rng.random() >= g.tracks.no_dwell_share
         shoulder, aims = _stand_and_aim(rng, g, layout, base, target.id if dwell else None)

@@ -1,0 +1,144 @@
+"""Mutual exclusivity: words of one kind that never describe one object should not both be true of one object.
+
+People describe the object they were shown, and in real corpora that object is of a few kinds only: in GRE3D3's
+held-out sibling every target is a ball, and "cube" is said only of landmarks. The presuppositions constrain
+which landmark a "the cube" picks, but nothing says that "cube" is false of the balls, and the learned "cube"
+fires on them. Children assume that two object words name different things unless the evidence says otherwise
+(Markman's mutual exclusivity); this is that assumption, made from the training utterances alone.
+
+What is said of one object: the words of an utterance's first noun phrase are said of the pointed-at object;
+the words of a later noun phrase are said of one landmark, the same for every utterance with that pointed-at
+object and the same words between the phrases ("the ball on the cube", "the sphere on the square": one object
+is the cube and the square). Two predicates are *compatible* when, summed over objects, the smaller of their
+counts on each object is at least ``tolerance`` of the rarer one's uses, and at least one: a target that 28 people
+call a ball and one, in a phrase the tagger glued together ("yellow ball ontop orange cube"), a cube does not
+make the two compatible; one that 20 call a ball and 8 a sphere does.
+
+Which words compete (each used at least ``min_count`` times):
+- object nouns: nouns that head at least ``min_count`` noun phrases, are the head in all but ``function_share``
+  of their uses (not "orange" of "the orange mug", which the tagger calls a proper noun), and are followed by
+  "of" and tagged as an adjective in fewer than that share: so "cube", "ball", "box", "table", and not the
+  nouns of complex prepositions ("on top of", "in front of", "to the left of", "on the right");
+- adjectives that modify object nouns at least ``min_count`` times (not "left" of "the left hand side") and are
+  of one dimension: never in one phrase, and both in phrases with a third adjective ("small" with
+  "green" and with "red": "green" and "red" compete; "big" and "blue" share no such partner).
+Incompatible competing pairs are *exclusive*. Training adds, for every segment of every scene of a batch and every
+exclusive pair, the hinge ``max(0, min(s_a, s_b) + margin)``: at least one of the two is false of each object,
+and it is the one the classifiers trust less, so a well-learned "ball" pushes "cube" down on balls and leaves it
+alone on cubes. It uses every object of the training scenes, including those nobody pointed at.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from itertools import combinations
+
+import torch
+
+from lsp_torch.learning.data import Instance
+from lsp_torch.semantics.lexicon import NOUN_TAGS, Lexicon
+from lsp_torch.semantics.notation import predicate_name
+from lsp_torch.semantics.phrases import noun_phrases
+
+__all__ = ["ExclusivitySettings", "ExclusivityPrior", "exclusive_pairs"]
+
+@dataclass(frozen=True)
+class ExclusivitySettings:
+    """``conf/trainer`` ``exclusivity`` (the defaults are conf's, held equal by a test)."""
+
+    weight: float = 0.0  # 0: off (the paper's learner)
+    margin: float = 1.0
+    min_count: int = 5
+    tolerance: float = 0.05
+    function_share: float = 0.2
+
+
+def _said_of(instances: Iterable[Instance], lexicon: Lexicon) -> tuple[list[Counter], Counter, dict[str, Counter]]:
+    """How often each predicate is said of each object, each predicate's use count, and its POS tags."""
+    objects: dict[tuple, Counter] = {}
+    uses: Counter = Counter()
+    pos: dict[str, Counter] = {}
+    for inst in instances:
+        pointed = int(inst.gold.argmax()) if inst.gold is not None and inst.gold.sum() == 1 else None
+        toks = inst.tokens
+        previous = 0
+        for n, (start, end) in enumerate(noun_phrases(toks)):
+            preds: Counter = Counter()
+            for t in toks[start:end]:
+                name = predicate_name(t.lemma)
+                if name in lexicon.categories:
+                    preds[name] = inst.weight
+                    uses[name] += inst.weight
+                    pos.setdefault(name, Counter())[t.pos] += inst.weight
+            between = tuple(t.lemma for t in toks[previous:start]) if n else ()
+            key = (inst.scene_id, pointed, n > 0, between) if pointed is not None else (id(inst), n)
+            objects.setdefault(key, Counter()).update(preds)
+            previous = end
+    return list(objects.values()), uses, pos
+
+
+def exclusive_pairs(instances: Sequence[Instance], lexicon: Lexicon, settings: ExclusivitySettings
+                    ) -> list[tuple[str, str]]:  # fmt: skip
+    """The exclusive category-predicate pairs of a training set (sorted, ``a < b`` in each)."""
+    said, uses, pos = _said_of(instances, lexicon)
+    m = settings.min_count
+    tag = {p: c.most_common(1)[0][0] for p, c in pos.items()}
+    adjectives = {p for p, t in tag.items() if t == "ADJ" and uses[p] >= m}
+    heads: list[tuple[str, list[str], bool]] = []  # (head noun, the modifiers before it, "of" after it)
+    for inst in instances:
+        for start, end in noun_phrases(inst.tokens):
+            toks = inst.tokens[start:end]
+            last = max(k for k, t in enumerate(toks) if t.pos in NOUN_TAGS)
+            mods = [predicate_name(t.lemma) for t in toks[:last] if t.pos in ("ADJ", "PROPN")]
+            of = end < len(inst.tokens) and inst.tokens[end].lemma == "of"
+            heads += [(predicate_name(toks[last].lemma), mods, of)] * inst.weight
+    headed = Counter(h for h, _, _ in heads)
+    before_of = Counter(h for h, _, of in heads if of)
+    share = settings.function_share
+
+    def object_noun(p: str) -> bool:
+        if tag[p] not in NOUN_TAGS or uses[p] < m:
+            return False
+        function_word = before_of[p] >= share * headed[p] or pos[p]["ADJ"] >= share * uses[p]
+        modifier = headed[p] < (1 - share) * uses[p]  # "orange" of "the orange mug", tagged a proper noun
+        return not (function_word or modifier) and headed[p] >= m
+
+    nouns = {p for p in tag if object_noun(p)}
+    of_objects = Counter(a for h, mods, _ in heads if h in nouns for a in set(mods))
+    adjectives = {a for a in adjectives if of_objects[a] >= m}
+    in_phrase: Counter = Counter()
+    for _, mods, _ in heads:
+        in_phrase.update(combinations(sorted(set(mods)), 2))
+    together: Counter = Counter()
+    for counts in said:
+        for a, b in combinations(sorted(counts), 2):
+            together[(a, b)] += min(counts[a], counts[b])
+
+    def compatible(a: str, b: str) -> bool:
+        n = together[(a, b)]
+        return n >= 1 and n >= settings.tolerance * min(uses[a], uses[b])
+
+    partners = {a: {b for b in adjectives if b != a and in_phrase[tuple(sorted((a, b)))]} for a in adjectives}
+    pairs = [(a, b) for a, b in combinations(sorted(nouns), 2) if not compatible(a, b)]
+    pairs += [(a, b) for a, b in combinations(sorted(adjectives), 2)
+              if not in_phrase[(a, b)] and partners[a] & partners[b] and not compatible(a, b)]  # fmt: skip
+    return sorted(pairs)
+
+
+class ExclusivityPrior:
+    """The hinge of exclusive pairs on one scene's category scores ``[C, E]`` (mean over segments, summed over
+    pairs, times the weight)."""
+
+    def __init__(self, pairs: Sequence[tuple[str, str]], index: dict[str, int], settings: ExclusivitySettings) -> None:
+        self.pairs = list(pairs)
+        self.settings = settings
+        self._a = torch.tensor([index[a] for a, _ in pairs], dtype=torch.long)
+        self._b = torch.tensor([index[b] for _, b in pairs], dtype=torch.long)
+
+    def __call__(self, cat_scores: torch.Tensor) -> torch.Tensor:
+        if not self.pairs or self.settings.weight == 0:
+            return torch.zeros(())
+        both = torch.minimum(cat_scores[self._a], cat_scores[self._b])  # [P, E]
+        return self.settings.weight * torch.clamp(both + self.settings.margin, min=0.0).mean(dim=1).sum()

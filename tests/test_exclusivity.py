@@ -1,0 +1,105 @@
+"""Mutual exclusivity: which words compete, from the training utterances alone, and what the prior teaches."""
+
+import numpy as np
+import pytest
+import torch
+
+from lsp_torch.learning.data import Instance
+from lsp_torch.learning.exclusivity import ExclusivityPrior, ExclusivitySettings, exclusive_pairs
+from lsp_torch.learning.model import LSPModel, ModelSettings
+from lsp_torch.learning.normalizer import FeatureNormalizer
+from lsp_torch.learning.trainer import Trainer, TrainerSettings
+from lsp_torch.semantics.lexicon import induce_lexicon
+from lsp_torch.semantics.tokens import tokenize
+from tests.test_learning import COLOURS, _scene
+
+ON = ExclusivitySettings(weight=1.0, margin=1.0, min_count=3, tolerance=0.05, function_share=0.2)
+
+
+def _instances(said: list[tuple[str, str, int]]) -> list[Instance]:
+    """(text, scene, pointed-at segment) -> instances on three-segment scenes."""
+    out = []
+    for k, (text, sid, seg) in enumerate(said):
+        gold = np.zeros(3, dtype=bool)
+        gold[seg] = True
+        out.append(Instance(text, tokenize(text), sid, gold, seg, 1, False, (k,)))
+    return out
+
+
+def _pairs(said: list[tuple[str, str, int]]) -> list[tuple[str, str]]:
+    insts = _instances(said)
+    return exclusive_pairs(insts, induce_lexicon([i.text for i in insts], "lsp_det"), ON)
+
+
+def test_object_words_never_said_of_one_object_are_exclusive():
+    said = [(f"the small {c} ball on top of the {d} cube", str(k), 0)
+            for k, (c, d) in enumerate([("red", "blue"), ("green", "red"), ("blue", "green"), ("red", "green"),
+                                           ("blue", "red"), ("green", "blue")])]
+    pairs = _pairs(said)
+    assert ("ball", "cube") in pairs  # "cube" is said only of landmarks, never of a ball
+    assert ("blue", "green") in pairs and ("green", "red") in pairs  # colours: one dimension, both with "small"
+    assert not any("small" in p for p in pairs)  # said with every colour: another dimension
+    assert not any("top" in p for p in pairs)  # the noun of "on top of" names no kind of object
+
+
+def test_words_two_people_say_of_one_object_are_compatible():
+    said = [("the red ball on top of the blue cube", "a", 0), ("the red sphere on top of the blue cube", "a", 0),
+            ("the green ball on top of the red cube", "b", 0), ("the green sphere on top of the red cube", "b", 0),
+            ("the blue ball on top of the green cube", "c", 0),
+            ("the blue sphere on top of the green cube", "c", 0)]  # fmt: skip
+    pairs = _pairs(said)
+    assert ("ball", "sphere") not in pairs
+    assert ("ball", "cube") in pairs and ("cube", "sphere") in pairs
+
+
+def test_prior_pushes_down_the_weaker_of_two_exclusive_words_only():
+    prior = ExclusivityPrior([("ball", "cube")], {"ball": 0, "cube": 1, "red": 2}, ON)
+    scores = torch.tensor([[3.0, -2.0], [0.5, 1.0], [5.0, 5.0]], requires_grad=True)  # [C, E]: ball, cube, red
+    loss = prior(scores)
+    loss.backward()
+    # segment 0 (a ball the classifiers trust): min(3, 0.5) + 1 > 0, the push is on "cube"; segment 1: min < -1
+    assert float(loss.detach()) == pytest.approx(1.5 / 2)
+    assert scores.grad[1, 0] > 0 and scores.grad[0, 0] == 0 and scores.grad[:, 1].abs().sum() == 0
+    assert scores.grad[2].abs().sum() == 0  # "red" is in no pair
+    off = ExclusivityPrior([("ball", "cube")], {"ball": 0, "cube": 1}, ExclusivitySettings())
+    assert float(off(scores)) == 0.0
+
+
+def _landmark_world(seed: int = 0) -> tuple[dict, list[Instance]]:
+    """Scenes of a ball on a cube beside another ball: people point at the ball on the cube, and "cube" is said
+    only of the landmark."""
+    rng = np.random.default_rng(seed)
+    scenes, said = {}, []
+    for k in range(8):
+        c = rng.permutation(COLOURS)
+        objs = [(str(c[0]), "ball"), (str(c[1]), "cube"), (str(c[2]), "ball")]
+        sid = str(k)
+        scenes[sid] = _scene(objs, rng)
+        said += [(f"the {c[0]} ball", sid, 0), (f"the ball left of the {c[1]} cube", sid, 0),
+                 (f"the {c[0]} ball left of the cube", sid, 0)]  # fmt: skip
+    return scenes, _instances(said)
+
+
+def _cube_scores(exclusivity: ExclusivitySettings) -> tuple[np.ndarray, np.ndarray]:
+    scenes, insts = _landmark_world()
+    lex = induce_lexicon([i.text for i in insts], "lsp_det")
+    model = LSPModel(lex, FeatureNormalizer.fit(scenes.values()), 8, 2, ModelSettings(determiners="lsp_det"), "lp",
+                     seed=0, init_scale=0.1)  # fmt: skip
+    settings = TrainerSettings(epochs=10, lr=0.3, l2=1e-3, progress=False, eval_every=0, exclusivity=exclusivity)
+    Trainer(model, settings).fit(insts, scenes)
+    cube = model.grounding.cat_index["cube"]
+    with torch.no_grad():
+        on_targets, on_landmarks = [], []
+        for sid in sorted(scenes):
+            cat, _ = model.scene_scores(scenes[sid])
+            on_targets.append(float(cat[cube, 0]))
+            on_landmarks.append(float(cat[cube, 1]))
+    return np.array(on_targets), np.array(on_landmarks)
+
+
+def test_cube_said_only_of_landmarks_is_false_of_the_targets():
+    targets, landmarks = _cube_scores(ON)
+    assert (targets < -ON.margin).all() and (landmarks > 0).all()
+    # without the prior the presuppositions alone make "cube" false of the balls here, but by less than the margin
+    targets_off, landmarks_off = _cube_scores(ExclusivitySettings())
+    assert (targets_off < 0).all() and not (targets_off < -ON.margin).all()
