@@ -135,7 +135,7 @@ def _hparams(cfg: DictConfig) -> dict[str, Any]:
         "split": cfg.split, "segmentation": cfg.segmentation.mode, "seed": int(cfg.seed), "lr": float(cfg.trainer.lr),
         "l2": float(cfg.trainer.l2), "epochs": int(cfg.trainer.epochs), "beam": int(cfg.parser.beam),
         "k_train": int(cfg.model.k_train), "solver": cfg.solver.name, "data": cfg.data.name,
-        "exclusivity": float(cfg.trainer.exclusivity.weight),
+        "exclusivity": float(cfg.trainer.exclusivity.weight), "knowledge_loss": float(cfg.trainer.knowledge_loss),
     }  # fmt: skip
 
 

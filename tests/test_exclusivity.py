@@ -13,6 +13,7 @@ from lsp_torch.semantics.lexicon import induce_lexicon
 from lsp_torch.semantics.tokens import tokenize
 from tests.test_learning import COLOURS, _scene
 
+OFF = ExclusivitySettings()
 ON = ExclusivitySettings(weight=1.0, margin=1.0, min_count=3, tolerance=0.05, function_share=0.2)
 
 
@@ -80,12 +81,15 @@ def _landmark_world(seed: int = 0) -> tuple[dict, list[Instance]]:
     return scenes, _instances(said)
 
 
-def _cube_scores(exclusivity: ExclusivitySettings) -> tuple[np.ndarray, np.ndarray]:
+def _cube_scores(exclusivity: ExclusivitySettings = OFF, knowledge_loss: float = 0.0
+                 ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """The learned "cube" classifier's scores on the targets (balls) and on the landmarks (cubes)."""
     scenes, insts = _landmark_world()
     lex = induce_lexicon([i.text for i in insts], "lsp_det")
     model = LSPModel(lex, FeatureNormalizer.fit(scenes.values()), 8, 2, ModelSettings(determiners="lsp_det"), "lp",
                      seed=0, init_scale=0.1)  # fmt: skip
-    settings = TrainerSettings(epochs=10, lr=0.3, l2=1e-3, progress=False, eval_every=0, exclusivity=exclusivity)
+    settings = TrainerSettings(epochs=10, lr=0.3, l2=1e-3, progress=False, eval_every=0, exclusivity=exclusivity,
+                               knowledge_loss=knowledge_loss)  # fmt: skip
     Trainer(model, settings).fit(insts, scenes)
     cube = model.grounding.cat_index["cube"]
     with torch.no_grad():

@@ -14,6 +14,7 @@ import torch
 
 from lsp_torch.inference.ilp import LPStructure, ProblemKind, build_structure, structure_key
 from lsp_torch.inference.solve import Solution, Solver, bounded_lp, make_solver, with_referent
+from lsp_torch.learning.knowledge_loss import KnowledgeLoss
 from lsp_torch.learning.modules import Grounding, ParseScorer
 from lsp_torch.learning.normalizer import FeatureNormalizer
 from lsp_torch.perception.features import SceneFeatures
@@ -201,7 +202,8 @@ class LSPModel:
             self._structures[full_key] = build_structure(graph, num_entities, kind, s.reading, one, s.soft_penalty)[0]
         return self._structures[full_key], cats, rels
 
-    def _slot_scores(self, cats: tuple, rels: tuple, cat_np: np.ndarray, rel_np: np.ndarray) -> tuple:
+    def slot_scores(self, cats: tuple, rels: tuple, cat_np: np.ndarray, rel_np: np.ndarray) -> tuple:
+        """The scores ``[S_c, E]``, ``[S_r, E, E]`` of a structure's slots."""
         ci = [self.grounding.cat_index[c] for c in cats]
         ri = [self.grounding.rel_index[r] for r in rels]
         E = cat_np.shape[1]
@@ -217,9 +219,11 @@ class LSPModel:
         gold: np.ndarray | None,
         stats: InferenceStats | None = None,
         one_object: bool | None = None,
+        knowledge: KnowledgeLoss | None = None,
     ) -> Decision | None:
         """The best candidate and knowledge base for one problem kind; presuppositions that no parse can meet
-        are relaxed (and counted) rather than left to stall."""
+        are relaxed (and counted) rather than left to stall. ``knowledge`` adds disagreeing with the gold
+        knowledge base to the loss (``total`` is then f + Δ without the root's Hamming loss's constant)."""
         for relax in (False, True):
             best: Decision | None = None
             for cand, pscore in zip(candidates, parse_scores, strict=True):
@@ -227,20 +231,23 @@ class LSPModel:
                 if relax and not cand.graph.marked:
                     continue
                 s, cats, rels = self.structure(graph, cat_np.shape[1], kind, one_object)
-                cs, rs = self._slot_scores(cats, rels, cat_np, rel_np)
+                cs, rs = self.slot_scores(cats, rels, cat_np, rel_np)
+                const = 0.0
+                if knowledge is not None:
+                    cs, rs, const = knowledge.adjust(cats, rels, cs, rs)
                 sol = self.solver.solve(s, cs, rs, gold)
                 if stats is not None:
                     stats.count(sol)
                 if not sol.feasible:
                     continue
-                total = float(pscore) + sol.objective - _free_value(cs, rs)
+                total = float(pscore) + sol.objective - _free_value(cs, rs) + const
                 if best is None or total > best.total:
                     best = Decision(replace(cand, graph=graph), sol, s, cats, rels, total, relaxed=relax)
             if best is not None:
                 if relax and stats is not None:
                     stats.relaxed += 1
                 if kind is ProblemKind.PREDICT:  # ties between optima broken the same way whatever came before
-                    cs, rs = self._slot_scores(best.cat_slots, best.rel_slots, cat_np, rel_np)
+                    cs, rs = self.slot_scores(best.cat_slots, best.rel_slots, cat_np, rel_np)
                     best = replace(best, solution=self.solver.canonical(best.structure, cs, rs, best.solution))
                 return best
         return None
@@ -266,7 +273,7 @@ class LSPModel:
                     continue
                 graph = strip_marks(cand.graph) if relax else cand.graph
                 s, cats, rels = self.structure(graph, E, ProblemKind.PREDICT, True)
-                cs, rs = self._slot_scores(cats, rels, cat_np, rel_np)
+                cs, rs = self.slot_scores(cats, rels, cat_np, rel_np)
                 c, b_eq = s.objective(cs, rs, None), s.rhs_eq(None)
                 offset = float(pscore) - _free_value(cs, rs)
                 lp = bounded_lp(s, c, b_eq)

@@ -29,6 +29,7 @@ from lsp_torch.inference.ilp import ProblemKind
 from lsp_torch.io import atomic_torch_save
 from lsp_torch.learning.data import Instance
 from lsp_torch.learning.exclusivity import ExclusivityPrior, ExclusivitySettings, exclusive_pairs
+from lsp_torch.learning.knowledge_loss import KnowledgeLoss
 from lsp_torch.learning.model import Candidate, InferenceStats, LSPModel
 from lsp_torch.perception.features import SceneFeatures
 
@@ -54,6 +55,7 @@ class TrainerSettings:
     eval_train_limit: int = 100  # training accuracy on at most this many instances (0: all)
     average: bool = False  # evaluate and keep the running average of the parameters over all steps
     exclusivity: ExclusivitySettings = ExclusivitySettings()  # words that never describe one object
+    knowledge_loss: float = 0.0  # weight of the gold knowledge base in the loss (0: the root's denotation only)
 
 
 class EpochLogger(Protocol):
@@ -77,8 +79,10 @@ def hinge_terms(
     cat: torch.Tensor,
     rel: torch.Tensor,
     stats: InferenceStats,
+    knowledge_weight: float = 0.0,
 ) -> torch.Tensor | None:
-    """The structured hinge of one instance as a torch scalar (None when it teaches nothing)."""
+    """The structured hinge of one instance as a torch scalar (None when it teaches nothing); with a
+    ``knowledge_weight`` the loss also counts the gold knowledge base (``learning.knowledge_loss``)."""
     if not cands or inst.gold is None:
         stats.no_parse += 1
         return None
@@ -89,13 +93,21 @@ def hinge_terms(
     if gold is None:
         stats.gold_infeasible += 1
         return None
-    loss = model.decide(cands, ps_np, cat_np, rel_np, ProblemKind.LOSS, inst.gold, stats)
+    knowledge = None
+    if knowledge_weight > 0:
+        cs, rs = model.slot_scores(gold.cat_slots, gold.rel_slots, cat_np, rel_np)
+        knowledge = KnowledgeLoss.of(gold.cat_slots, gold.rel_slots, gold.solution.categories(gold.structure),
+                                     gold.solution.relations(gold.structure), cs, rs, knowledge_weight)  # fmt: skip
+    loss = model.decide(cands, ps_np, cat_np, rel_np, ProblemKind.LOSS, inst.gold, stats, knowledge=knowledge)
     if loss is None:
         return None
     idx = {id(c.parse): i for i, c in enumerate(cands)}
     f_gold = model.score_decision(gold, pscores[idx[id(gold.candidate.parse)]], cat, rel)
     f_loss = model.score_decision(loss, pscores[idx[id(loss.candidate.parse)]], cat, rel)
     delta = float((loss.solution.root(loss.structure) != inst.gold).sum())
+    if knowledge is not None:
+        delta += knowledge.delta(loss.cat_slots, loss.rel_slots, loss.solution.categories(loss.structure),
+                                 loss.solution.relations(loss.structure))  # fmt: skip
     return torch.clamp(f_loss + delta - f_gold, min=0.0)
 
 
@@ -122,6 +134,7 @@ def subgradient_step(
     l2: float,
     stats: InferenceStats,
     prior: Callable[[torch.Tensor], torch.Tensor] | None = None,
+    knowledge_weight: float = 0.0,
 ) -> Step:
     """One minibatch step: the instance-weighted mean structured hinge plus ``λ/2 ‖θ‖²`` (plus a ``prior`` on
     each scene's category scores, averaged over the batch's scenes), differentiated by autograd (the L2 step is
@@ -137,7 +150,7 @@ def subgradient_step(
                 raise FloatingPointError(f"scene {inst.scene_id!r}: its classifier scores are not finite (NaN "
                                          "or infinite features, or weights that diverged); nothing was updated")
         cat, rel = scores[inst.scene_id]
-        h = hinge_terms(model, inst, candidates(inst), cat, rel, stats)
+        h = hinge_terms(model, inst, candidates(inst), cat, rel, stats, knowledge_weight)
         weight += inst.weight
         if h is not None:
             losses.append(h * inst.weight)
@@ -310,7 +323,7 @@ class Trainer:
             for start in bar:
                 batch = [train[i] for i in order[start : start + s.batch_size]]
                 step = subgradient_step(model, self.optimizer, batch, partial(_cached, cands), features.__getitem__,
-                                        s.l2, stats, prior)  # fmt: skip
+                                        s.l2, stats, prior, s.knowledge_loss)  # fmt: skip
                 if s.average:
                     self._accumulate()
                 total_loss += step.hinge * step.weight
