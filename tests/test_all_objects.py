@@ -141,6 +141,9 @@ def test_answering_the_scene_target_scores_the_target_share(gold_lexicon_path: P
     else:  # always the first segment: right only for the object that is segment 0
         assert report["overall"] == pytest.approx(1 / len(every.rows)) and report["ignores_language"] == 0.0
     assert report["n"] == 4 and report["skipped"] == 1
+    rows = every.report()["rows"]  # every row, with the object's segment, so each error can be read off
+    assert len(rows) == 4 and all(r["segment"] == perceived["s"].segment_of(r["object"]) for r in rows)
+    assert sum(r["always"] == r["segment"] for r in rows) / len(rows) == pytest.approx(report["overall"])
 
 
 
