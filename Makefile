@@ -7,6 +7,8 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-$(shell cksum pyproject.toml | cut -d' ' -f1)
 OUT ?= outputs
+# pytest-xdist processes for make test / test-fast (0: all tests in this process, in file order)
+TEST_WORKERS ?= 2
 
 .PHONY: setup browser run run-gre3d3 interact tables tables-stars2 tables-synthetic bench test test-fast lint clean
 
@@ -72,10 +74,10 @@ browser:
 	fi
 
 test: setup browser lint
-	$(PY) -m pytest
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 test-fast: setup
-	$(PY) -m pytest -m "not slow"
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not slow"
 
 lint: setup
 	$(PY) -m ruff check lsp_torch tests benchmarks train.py evaluate.py generate.py ground.py interact.py

@@ -15,6 +15,13 @@ from lsp_torch.config import PROJECT_ROOT
 SHARED = Path(os.environ.get("LSP_SHARED", PROJECT_ROOT.parent / "shared"))
 
 
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Files holding slow end-to-end runs first: with several workers (``make test``) the longest start at once
+    and the quick files fill in around them, instead of one long run starting last."""
+    slow_files = {item.path for item in items if item.get_closest_marker("slow") is not None}
+    items.sort(key=lambda item: item.path not in slow_files)
+
+
 @pytest.fixture(scope="session")
 def shared() -> Path:
     if not (SHARED / "data" / "gre3d3" / "scenes.json").is_file():

@@ -431,10 +431,15 @@ class CvxpySolver(Solver):
         cp_c.value = c
         if cp_b is not None:
             cp_b.value = b_eq
-        prob.solve(solver=cp.CLARABEL)
-        if prob.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
-            return None
-        return np.asarray(x.value)
+        return _clarabel_solution(prob, x)
+
+
+def _clarabel_solution(prob: cp.Problem, x: cp.Variable) -> np.ndarray | None:
+    """``x`` at the optimum of ``prob`` solved by Clarabel through cvxpy, None when it is infeasible."""
+    prob.solve(solver=cp.CLARABEL)
+    if prob.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+        return None
+    return np.asarray(x.value)
 
 
 class NaiveCvxpySolver(Solver):
@@ -449,11 +454,7 @@ class NaiveCvxpySolver(Solver):
             cons.append(s.A_ub @ x <= s.b_ub)
         if s.A_eq.shape[0]:
             cons.append(s.A_eq @ x == b_eq)
-        prob = cp.Problem(cp.Minimize(c @ x), cons)
-        prob.solve(solver=cp.CLARABEL)
-        if prob.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
-            return None
-        return np.asarray(x.value)
+        return _clarabel_solution(cp.Problem(cp.Minimize(c @ x), cons), x)
 
 
 class HighsSolver(Solver):
