@@ -8,6 +8,7 @@ import json
 from dataclasses import replace
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
 from hydra import compose, initialize_config_dir
@@ -229,6 +230,55 @@ def test_biased_speakers_describe_only_the_target_categories() -> None:
     assert generate_scene(plain, 2)["rows"] == generate_scene(replace(g, target_categories=()), 2)["rows"]
     with pytest.raises(ValueError, match=r"target_categories \['ball'\] are not among"):
         GeneratorSettings.from_dict({**_generator_node(), "target_categories": ["ball"]})
+
+
+def test_rgb_only_hard_cases_are_written_with_clicks_and_keep_the_default_corpus() -> None:
+    """``data=synthetic_rgb*``: no depth image, so no skeleton either: each row's pointing is a click on the
+    target; the grey case draws grey and white objects on a white table. Off, the corpus is as before."""
+    from omegaconf import OmegaConf
+
+    from lsp_torch.synthetic.scenes import COLORS
+
+    def settings(name: str) -> GeneratorSettings:
+        with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+            node = compose("train", overrides=[f"data={name}"]).data.generator
+        return GeneratorSettings.from_dict(OmegaConf.to_container(node, resolve=True))
+
+    assert settings("synthetic").key() == GeneratorSettings().key() == "3ec95dd3dd55"  # the cached default corpus
+    grey = replace(settings("synthetic_rgb_grey"), scenes=4)
+    assert not grey.render.depth and grey.key() != settings("synthetic_rgb").key() != GeneratorSettings().key()
+    for i in range(4):
+        scene = generate_scene(grey, i)
+        assert scene["depth"] is None and scene["tracks"] == {}
+        rgb = cv2.imdecode(np.frombuffer(scene["rgb"], np.uint8), cv2.IMREAD_COLOR)
+        boxes = {o["id"]: o["bbox"] for o in scene["entry"]["objects"]}
+        assert {o["color"] for o in scene["entry"]["objects"]} <= {"grey", "white"}
+        for row in scene["rows"]:
+            assert row[7] == ""  # no track
+            x, y = int(row[8]), int(row[9])
+            bx, by, bw, bh = boxes[row[6]]
+            assert bx <= x < bx + bw and by <= y < by + bh  # the click lands on the target
+            b, g, r = (int(v) for v in rgb[y, x])
+            assert max(b, g, r) - min(b, g, r) < 30  # a grey or white object, no colour to find it by
+    with pytest.raises(ValueError, match=r"scene.colors: unknown colours \['gray'\]"):
+        GeneratorSettings.from_dict({**_generator_node(), "scene": {**_generator_node()["scene"], "colors": ["gray"]}})
+    assert "grey" in COLORS and "grey" not in GeneratorSettings().scene.colors
+
+
+def test_an_rgb_only_corpus_is_read_back_with_clicks_as_pointing(tmp_path: Path) -> None:
+    plain = GeneratorSettings(scenes=3)
+    g = replace(plain, render=replace(plain.render, depth=False))
+    root = generate_corpus(g, tmp_path / "rgb", workers=1, progress=False)
+    assert not (root / "depth").exists()
+    corpus = load_corpus(root)
+    perceiver = Perceiver(cache_dir=None)
+    hits = 0
+    for ex in corpus.examples:
+        scene = corpus.scene_of(ex)
+        assert ex.track == "" and ex.point is not None and scene.depth_image is None
+        p = perceiver(scene)
+        hits += p.pointed_by(corpus.track(ex), ex.point) == p.segment_of(ex.target)
+    assert hits >= 0.7 * len(corpus.examples)  # the RGB segmenter on these renders: see README, issue 14
 
 
 def _generator_node() -> dict:

@@ -19,7 +19,7 @@ generator:
   workers: 2               # processes that render (not part of the corpus' identity)
   scene:
     categories: [mug, book, bowl, can, box, bottle]
-    colors: [red, green, blue, yellow, orange, purple]
+    colors: [red, green, blue, yellow, orange, purple]   # also known: grey, white
     sizes: {small: 0.68, large: 1.0}
     min_objects: 3
     max_objects: 6
@@ -39,6 +39,8 @@ generator:
     rgb_noise: 3.0
     depth_noise: 0.0012
     ambient: 0.38
+    table_albedo: [0.62, 0.56, 0.47]   # linear RGB of the table top (data=synthetic_rgb_grey: a white table)
+    depth: true        # false: an RGB-only corpus (no depth/), segmented from colour alone
   tracks:
     frames: 40
     dwell: [20, 30]

@@ -1,7 +1,8 @@
 """Writing a synthetic corpus in the project's corpus layout, and finding or making it in the cache.
 
 ``generate_corpus`` writes ``stimuli/`` and ``stimuli_clean/`` (the same rendered colour image: nothing is
-drawn on it, the pointing is in the skeleton tracks), ``depth/`` (16-bit PNG, millimetres), ``descriptions.csv``
+drawn on it, the pointing is in the skeleton tracks), ``depth/`` (16-bit PNG, millimetres; not in an RGB-only
+corpus, ``render.depth: false``), ``descriptions.csv``
 (old Mac line endings and Latin-1, as GRE3D3; one row per utterance with its speaker as participant, its
 target and its track), ``scenes.json`` (GRE3D3's keys plus camera, 3D boxes, support and the user's depth),
 ``tracks.json`` and a ``gold_lexicon.json`` for judging and oracle checks. Each scene is drawn from its own
@@ -32,7 +33,7 @@ from lsp_torch.io import atomic_write_json, atomic_write_text
 from lsp_torch.perception.pointing import frame_hits
 from lsp_torch.settings import refuse_unknown, settings_from
 from lsp_torch.synthetic.render import RenderSettings, render, unoccluded_pixels
-from lsp_torch.synthetic.scenes import Layout, PlacedObject, SceneSettings, relations, sample_layout
+from lsp_torch.synthetic.scenes import COLORS, Layout, PlacedObject, SceneSettings, relations, sample_layout
 from lsp_torch.synthetic.skeleton import TrackSettings, pointing_track, user_position
 from lsp_torch.synthetic.speakers import RELATION_PHRASES, SPEAKERS, describe
 
@@ -41,8 +42,9 @@ __all__ = ["GeneratorSettings", "generate_scene", "generate_corpus", "ensure_cor
 log = logging.getLogger(__name__)
 GENERATOR_VERSION = 1  # part of the cache key: raise it whenever the same settings would write other files
 #: Settings added after corpora were cached, at the value that generates what was generated before them.
-NEUTRAL: dict[str, Any] = {"target_categories": ()}
+NEUTRAL: dict[str, Any] = {"target_categories": (), "render.table_albedo": (0.62, 0.56, 0.47), "render.depth": True}
 HEADER = ["subjid", "sceneid", "sceneorder", "desc", "cleaned", "pattern", "target", "track"]
+CLICK_COLUMNS = ["point_x", "point_y"]  # an RGB-only corpus's pointing: a click on the object
 
 
 @dataclass(frozen=True)
@@ -74,6 +76,9 @@ class GeneratorSettings:
         if bad:
             raise ConfigError(f"unknown speakers {sorted(bad)}; known: {sorted(SPEAKERS)}")
         categories = d.get("scene", {}).get("categories", SceneSettings().categories)
+        unknown_colours = set(d.get("scene", {}).get("colors", ())) - set(COLORS)
+        if unknown_colours:
+            raise ConfigError(f"scene.colors: unknown colours {sorted(unknown_colours)}; known: {list(COLORS)}")
         strange = set(d.get("target_categories", ())) - set(categories)
         if strange:
             raise ConfigError(f"target_categories {sorted(strange)} are not among the scene's categories "
@@ -83,7 +88,14 @@ class GeneratorSettings:
     def key(self) -> str:
         """The corpus' cache name; a setting added later is left out at its neutral value, so that the corpora
         generated before it keep their folders."""
-        d = {k: v for k, v in asdict(self).items() if k not in NEUTRAL or v != NEUTRAL[k]}
+        d = asdict(self)
+        for dotted, neutral in NEUTRAL.items():
+            *parents, name = dotted.split(".")
+            node = d
+            for parent in parents:
+                node = node[parent]
+            if node[name] == neutral:
+                del node[name]
         blob = json.dumps({"v": GENERATOR_VERSION, **d}, sort_keys=True, default=list)
         return hashlib.sha1(blob.encode()).hexdigest()[:12]
 
@@ -173,21 +185,33 @@ def generate_scene(g: GeneratorSettings, index: int) -> dict[str, Any]:
         pool = _describable(layout, g)
         target = pool[int(rng.integers(len(pool)))]
         utt = describe(rng, SPEAKERS[speaker], target, layout.objects, rels, g.relational_share, g.asr_error)
+        row = [speaker, sid, str(k + 1), utt.text, utt.cleaned, utt.pattern, target.id]
+        if not g.render.depth:  # no skeleton without depth: the person clicks the object instead
+            rows.append([*row, "", *_click(shot.instance, layout.objects.index(target))])
+            continue
         dwell = rng.random() >= g.tracks.no_dwell_share
         shoulder, aims = _stand_and_aim(rng, g, layout, base, target.id if dwell else None)
         track = pointing_track(rng, g.tracks, cam, shoulder, aims, target.id if dwell else None)
         tid = f"{sid}-{k}"
         tracks[tid] = {"scene": sid, "target": track.target, "elbow": np.round(track.elbow, 4).tolist(),
                        "hand": np.round(track.hand, 4).tolist()}  # fmt: skip
-        rows.append([speaker, sid, str(k + 1), utt.text, utt.cleaned, utt.pattern, target.id, tid])
+        rows.append([*row, tid])
     user_depth = float(cam.world_to_camera(base)[2])
     entry = {"image": f"{sid}.png", "width": cam.width, "height": cam.height, "arrow_tip": None, "target": None,
              "group": sid, "objects": objects, "relations": [list(r) for r in rels], "relations_complete": True,
              "camera": cam.as_dict(), "user_depth": round(user_depth, 4),
              "clutter": [{"type": c.category, "box3d": c.box3d} for c in layout.clutter]}  # fmt: skip
     rgb = cv2.imencode(".png", shot.rgb[:, :, ::-1])[1].tobytes()
-    depth = cv2.imencode(".png", shot.depth_mm)[1].tobytes()
+    depth = cv2.imencode(".png", shot.depth_mm)[1].tobytes() if g.render.depth else None
     return {"id": sid, "entry": entry, "rows": rows, "tracks": tracks, "rgb": rgb, "depth": depth}
+
+
+def _click(instance: np.ndarray, index: int) -> tuple[str, str]:
+    """Where a person clicks an object: its visible pixel farthest from its outline."""
+    mask = (instance == index).astype(np.uint8)
+    inside = cv2.distanceTransform(np.pad(mask, 1), cv2.DIST_L2, 3)[1:-1, 1:-1]
+    y, x = np.unravel_index(int(np.argmax(inside)), inside.shape)
+    return str(int(x)), str(int(y))
 
 
 def gold_lexicon(g: GeneratorSettings) -> dict[str, Any]:
@@ -209,7 +233,7 @@ def gold_lexicon(g: GeneratorSettings) -> dict[str, Any]:
 def _csv_text(rows: list[list[str]]) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\r")
-    w.writerow(HEADER)
+    w.writerow(HEADER + CLICK_COLUMNS if rows and len(rows[0]) > len(HEADER) else HEADER)
     w.writerows(rows)
     return buf.getvalue()
 
@@ -217,6 +241,8 @@ def _csv_text(rows: list[list[str]]) -> str:
 def _write_scene(part_dir: Path, scene: dict[str, Any]) -> None:
     sid = scene["id"]
     for folder, data in (("stimuli_clean", scene["rgb"]), ("stimuli", scene["rgb"]), ("depth", scene["depth"])):
+        if data is None:  # an RGB-only corpus
+            continue
         path = part_dir / folder / f"{sid}.png"
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_bytes(data)

@@ -18,7 +18,7 @@ from lsp_torch.synthetic.shapes import intersect
 
 __all__ = ["RenderSettings", "Rendered", "render", "unoccluded_pixels", "TABLE", "WALL_Z", "FLOOR_Y"]
 
-TABLE = {"x": (-0.8, 0.8), "z": (-0.4, 1.05), "albedo": (0.62, 0.56, 0.47)}
+TABLE = {"x": (-0.8, 0.8), "z": (-0.4, 1.05)}
 WALL_Z = 2.4
 FLOOR_Y = -0.74
 LIGHT = np.array([-0.35, 0.85, -0.4]) / np.linalg.norm([-0.35, 0.85, -0.4])
@@ -37,6 +37,8 @@ class RenderSettings:
     rgb_noise: float = 3.0  # standard deviation, 8-bit levels
     depth_noise: float = 0.0012  # metres at 1 m; grows with distance squared
     ambient: float = 0.38
+    table_albedo: tuple[float, float, float] = (0.62, 0.56, 0.47)  # linear RGB; (0.85, 0.85, 0.85) a white table
+    depth: bool = True  # write the depth image (false: an RGB-only corpus, segmented from colour alone)
 
     def camera(self) -> Camera:
         return Camera.looking_at(self.width, self.height, self.focal, self.eye, self.look_at)
@@ -49,7 +51,8 @@ class Rendered:
     instance: np.ndarray  # int16 [H, W]: object index, -1 table or background, -2 clutter
 
 
-def _planes(o: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _planes(o: np.ndarray, d: np.ndarray, table_albedo: tuple[float, float, float]
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """Distance, normal and albedo of the table, floor and wall behind it, per ray."""
     n = len(d)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -69,7 +72,7 @@ def _planes(o: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nd
     floor = ~on_table & ~wall
     normal[on_table | floor] = (0.0, 1.0, 0.0)
     normal[wall] = (0.0, 0.0, -1.0)
-    albedo[on_table] = TABLE["albedo"]
+    albedo[on_table] = table_albedo
     albedo[floor] = (0.35, 0.33, 0.32)
     albedo[wall] = (0.80, 0.80, 0.76)
     return t, normal, albedo
@@ -97,7 +100,7 @@ def render(layout: Layout, settings: RenderSettings, rng: np.random.Generator) -
     h, w = cam.height, cam.width
     d = cam.ray_directions()
     o = cam.t
-    t, normal, albedo = _planes(o, d)
+    t, normal, albedo = _planes(o, d, settings.table_albedo)
     t, normal, albedo = t.reshape(h, w), normal.reshape(h, w, 3), albedo.reshape(h, w, 3)
     d2 = d.reshape(h, w, 3)
     instance = np.full((h, w), -1, dtype=np.int16)

@@ -25,7 +25,10 @@ COLORS: dict[str, tuple[float, float, float]] = {
     "yellow": (0.92, 0.80, 0.08),
     "orange": (0.96, 0.42, 0.04),
     "purple": (0.48, 0.14, 0.62),
+    "grey": (0.42, 0.42, 0.42),  # not in the default palette: the hard cases of grey or white on a white table
+    "white": (0.86, 0.86, 0.84),
 }
+DEFAULT_COLORS = ("red", "green", "blue", "yellow", "orange", "purple")
 RELATIONS = ("on-top-of", "left-of", "right-of", "in-front-of", "behind", "next-to")
 SUPPORTS = ("book", "box")  # what things can be stacked on
 STACKABLE = ("mug", "book", "can", "bowl", "box")
@@ -36,7 +39,7 @@ class SceneSettings:
     """What a scene may hold (``conf/data/synthetic.yaml``, ``generator.scene``)."""
 
     categories: tuple[str, ...] = tuple(CATEGORY_SHAPES)
-    colors: tuple[str, ...] = tuple(COLORS)
+    colors: tuple[str, ...] = DEFAULT_COLORS
     sizes: dict[str, float] = field(default_factory=lambda: {"small": 0.68, "large": 1.0})
     min_objects: int = 3
     max_objects: int = 6
