@@ -10,7 +10,7 @@ OUT ?= outputs
 # pytest-xdist processes for make test / test-fast (0: all tests in this process, in file order)
 TEST_WORKERS ?= 2
 
-.PHONY: setup browser run run-gre3d3 interact tables tables-stars2 tables-synthetic bench test test-fast lint clean
+.PHONY: setup browser run run-gre3d3 perception-hard interact tables tables-stars2 tables-synthetic bench test test-fast lint clean
 
 $(STAMP): pyproject.toml
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "need $(PYTHON) (Python 3.11: the CPU torch wheel is for 3.11)"; exit 1; }
@@ -35,6 +35,12 @@ run-gre3d3: setup
 	$(PY) evaluate.py task=oracle data=gre3d3 report_path=$(OUT)/gre3d3/oracle.json
 	$(PY) train.py data=gre3d3 run_dir=$(OUT)/gre3d3/train/lsp_det trainer.progress=false
 	$(PY) generate.py run_dir=$(OUT)/gre3d3/train/lsp_det scene=1 target=o1
+
+# RGB segmentation on the synthetic hard cases, RGB only (80 scenes each; a report per case in $(OUT)/hard/)
+perception-hard: setup
+	for case in synthetic_rgb synthetic_rgb_stacks synthetic_rgb_grey synthetic_rgb_occluded; do \
+	  $(PY) evaluate.py task=perception data=$$case data.generator.scenes=80 report_path=$(OUT)/hard/$$case.json || exit 1; \
+	done
 
 # The interactive page on http://127.0.0.1:8000 (from an empty model; RUN=outputs/train/lsp_det to start trained)
 interact: setup
