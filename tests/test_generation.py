@@ -130,3 +130,26 @@ def test_a_run_is_not_evaluated_on_its_own_training_scenes(trained) -> None:  # 
     load_fold_model(run / "lsp_det", 0, held_out=set(blob0["test_scenes"]))
     with pytest.raises(RunMismatchError, match="trained on"):
         load_fold_model(run / "lsp_det", 0, held_out=set(blob1["test_scenes"]))
+
+
+def test_an_evaluation_of_a_train_run_uses_its_folds_instead_of_training_again(trained) -> None:  # type: ignore[no-untyped-def]
+    """``evaluate.py run_dir=RUN`` where RUN is ``train.py``'s run of LSP+det with the same settings: its own
+    folds serve as the lsp_det variant; a variant trained otherwise (LSP) is not taken from them."""
+    from lsp_torch.evaluation.denotation import _trained_as, _variant_cfg, ensure_variants
+    from lsp_torch.run_folder import fingerprint, first_difference
+
+    run, common = trained
+    cfg = _compose("evaluate", [*common, f"run_dir={run / 'lsp_det'}"])
+    _, _, folds = prepare(cfg)
+    assert _trained_as(run / "lsp_det", _variant_cfg(cfg, "lsp_det"), folds)
+    assert not _trained_as(run / "lsp_det", _variant_cfg(cfg, "lsp"), folds)
+    stamps = {p: p.stat().st_mtime_ns for p in (run / "lsp_det").rglob("model.pt")}
+    assert ensure_variants(cfg, run / "lsp_det", ["lsp_det"], folds) == {"lsp_det": run / "lsp_det"}
+    assert not (run / "lsp_det" / "lsp_det").exists()  # nothing trained
+    assert {p: p.stat().st_mtime_ns for p in (run / "lsp_det").rglob("model.pt")} == stamps
+    assert ensure_variants(cfg, run, ["lsp_det", "lsp"], folds) == {"lsp_det": run / "lsp_det", "lsp": run / "lsp"}
+    # a generated corpus: train.py names it by its generator settings, and the variant is matched the same way
+    data = ["data=synthetic_biased", "data.generator.scenes=30", "data.generator.relational_share=0.5"]
+    by_generator = _variant_cfg(_compose("evaluate", data), "lsp_det", by_generator=True)
+    assert first_difference(fingerprint(_compose("train", data)), fingerprint(by_generator)) is None
+    assert first_difference(fingerprint(_compose("train", data[:2])), fingerprint(by_generator)) is not None

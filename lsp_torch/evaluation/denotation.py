@@ -28,7 +28,7 @@ from lsp_torch.experiment import check_run, fold_model_path, load_fold_model, pr
 from lsp_torch.learning.data import Instance, make_instances
 from lsp_torch.learning.normalizer import FeatureNormalizer
 from lsp_torch.learning.trainer import evaluate_instances
-from lsp_torch.run_folder import flatten
+from lsp_torch.run_folder import RunFolderError, check_fold, flatten
 from lsp_torch.semantics.phrases import first_noun_phrase
 from lsp_torch.semantics.tokens import tokenize_many
 
@@ -38,13 +38,18 @@ log = logging.getLogger(__name__)
 VARIANTS = ("lsp_det", "lsp_det_relational", "lsp_det_soft", "lsp")
 
 
-def _variant_cfg(cfg: DictConfig, variant: str) -> DictConfig:
+def _variant_cfg(cfg: DictConfig, variant: str, by_generator: bool = False) -> DictConfig:
     """The training config of one model variant, sharing data, split, segmentation, seed and the trainer's
-    settings with ``cfg`` (``task.train_overrides`` come last)."""
+    settings with ``cfg`` (``task.train_overrides`` come last). The corpus is named by its folder, or with
+    ``by_generator`` a generated corpus by its generator settings, as a ``train.py`` run names it."""
     overrides = [f"model={variant}", f"split={cfg.split}", f"seed={cfg.seed}", f"folds={cfg.folds}",
-                 f"segmentation={cfg.segmentation.mode}", f"data={cfg.data.name}", f"data.root={data_root(cfg)}",
-                 f"data.gold_lexicon={gold_lexicon_path(cfg)}",
+                 f"segmentation={cfg.segmentation.mode}", f"data={cfg.data.name}",
                  f"paths.cache_dir={resolve_path(cfg.paths.cache_dir)}", f"solver={cfg.solver.name}"]  # fmt: skip
+    if by_generator and cfg.data.get("generator") is not None and cfg.data.get("root") is None:
+        generator = flatten(OmegaConf.to_container(cfg.data.generator, resolve=True))  # type: ignore[arg-type]
+        overrides += [f"data.generator.{k}={v}" for k, v in generator.items()]
+    else:
+        overrides += [f"data.root={data_root(cfg)}", f"data.gold_lexicon={gold_lexicon_path(cfg)}"]
     trainer = flatten(OmegaConf.to_container(cfg.trainer, resolve=True))  # type: ignore[arg-type]
     overrides += [f"trainer.{k}={v}" for k, v in trainer.items() if k not in ("resume", "overwrite")]
     overrides += list(cfg.task.get("train_overrides", []))
@@ -54,17 +59,39 @@ def _variant_cfg(cfg: DictConfig, variant: str) -> DictConfig:
         return compose("train", overrides=overrides)
 
 
-def ensure_variants(cfg: DictConfig, run_dir: Path, variants: list[str], folds: list) -> None:
-    """Every variant's fold models in ``run_dir/<variant>``: trained where missing, and where present checked
-    to come from the config this evaluation asks for (``RunFolderError`` otherwise)."""
+def ensure_variants(cfg: DictConfig, run_dir: Path, variants: list[str], folds: list) -> dict[str, Path]:
+    """The folder of every variant's fold models: ``run_dir/<variant>``, trained where missing and where present
+    checked to come from the config this evaluation asks for (``RunFolderError`` otherwise); or ``run_dir``
+    itself when it is a ``train.py`` run of that variant with that config, so that it is not trained twice."""
+    dirs = {}
     for v in variants:
         vdir = Path(run_dir) / v
         vcfg = _variant_cfg(cfg, v)
-        if all(fold_model_path(vdir, f.index).is_file() for f in folds):
+        if _has_folds(vdir, folds):
             check_run(vcfg, vdir, folds)
+        elif _has_folds(Path(run_dir), folds) and any(_trained_as(Path(run_dir), c, folds)
+                                                       for c in (vcfg, _variant_cfg(cfg, v, by_generator=True))):
+            log.info("%s: the folds of %s itself (trained with the same config)", v, run_dir)
+            vdir = Path(run_dir)
         else:
             log.info("training %s into %s", v, vdir)
             train(vcfg, vdir)
+        dirs[v] = vdir
+    return dirs
+
+
+def _has_folds(run_dir: Path, folds: list) -> bool:
+    return all(fold_model_path(run_dir, f.index).is_file() for f in folds)
+
+
+def _trained_as(run_dir: Path, cfg: DictConfig, folds: list) -> bool:
+    """Whether every fold of ``run_dir`` was trained with ``cfg``'s deciding settings."""
+    try:
+        for fold in folds:
+            check_fold(run_dir / f"fold{fold.index}", cfg)
+    except RunFolderError:
+        return False
+    return True
 
 
 def _first_np(instances: list[Instance]) -> list[Instance]:
@@ -179,7 +206,7 @@ def denotation_task(cfg: DictConfig) -> dict:
     corpus, perceived, folds = prepare(cfg)
     features = {sid: p.features for sid, p in perceived.items()}
     gold = GoldLexicon.load(gold_lexicon_path(cfg))
-    ensure_variants(cfg, Path(run_dir), variants, folds)
+    dirs = ensure_variants(cfg, Path(run_dir), variants, folds)
     t1: dict[str, list[float]] = {v: [] for v in [*variants, "no_language", "random", "memorise"]}
     t2: dict[str, list[float]] = {v: [] for v in [*variants, "svm", "no_language", "random"]}
     rel: dict[str, list[tuple[float, int]]] = {v: [] for v in variants}
@@ -194,7 +221,7 @@ def denotation_task(cfg: DictConfig) -> dict:
         templated = every.fold(fold.index, set(held))
         sizes.append(sum(i.weight for i in test))
         for v in variants:
-            model, _ = load_fold_model(Path(run_dir) / v, fold.index, cfg.solver.name, {i.scene_id for i in test})
+            model, _ = load_fold_model(dirs[v], fold.index, cfg.solver.name, {i.scene_id for i in test})
             every.answer(v, templated, _picks(evaluate_instances(model, templated, features)))
             if not tables:
                 continue

@@ -163,7 +163,7 @@ def generation_task(cfg: DictConfig) -> dict[str, Any]:
     if objects not in ("targets", "all"):
         raise ConfigError(f"task.objects={objects!r}: must be targets or all")
     every_object = objects == "all"
-    ensure_variants(cfg, Path(run_dir), variants, folds)
+    dirs = ensure_variants(cfg, Path(run_dir), variants, folds)
     rows: dict[str, list[tuple[Judgement, float, float | None]]] = {v: [] for v in [*variants, "incremental", "human"]}
     descriptions: list[dict[str, Any]] = []
     seconds: list[float] = []
@@ -181,7 +181,7 @@ def generation_task(cfg: DictConfig) -> dict[str, Any]:
         train_tokens = [inst.tokens for inst in make_instances(corpus, fold.train, perceived, merge=False)]
         held_out = {inst.scene_id for inst in make_instances(corpus, fold.test, perceived)}
         for v in variants:
-            model, _ = load_fold_model(Path(run_dir) / v, fold.index, cfg.solver.name, held_out)
+            model, _ = load_fold_model(dirs[v], fold.index, cfg.solver.name, held_out)
             gen = fit_generator(model, train_tokens, settings)
             if tune is not None:
                 train_targets, _ = _objects(corpus, fold.train, False)
