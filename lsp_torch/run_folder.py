@@ -43,7 +43,9 @@ ADDED_KEYS = {"model.soft_penalty": 1.0, "data.generator.scene.same_colour_stack
               "segmentation.depth.touch_px": 5, "segmentation.depth.behind_overlap": 0.7,
               "trainer.exclusivity.weight": 0.0, "trainer.exclusivity.margin": 1.0,
               "trainer.exclusivity.min_count": 5, "trainer.exclusivity.tolerance": 0.05,
-              "trainer.exclusivity.function_share": 0.2, "trainer.knowledge_loss": 0.0}
+              "trainer.exclusivity.function_share": 0.2, "trainer.knowledge_loss": 0.0,
+              "data.generator.render.table_albedo": [0.62, 0.56, 0.47], "data.generator.render.depth": True,
+              "features.mask_relations": False, "features.mask_contact_px": 3}
 #: Files of a fold that ``trainer.overwrite=true`` removes.
 FOLD_FILES = ("model.pt", "checkpoint.pt", FINGERPRINT_FILE, "lexicon.json", "config.yaml")
 

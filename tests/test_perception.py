@@ -154,3 +154,35 @@ def test_same_colour_corpus_recolours_the_front_and_top_objects(gre3d3_root, tmp
         (a, _, b), = [r for r in scene.relations if r[1] in ("on-top-of", "in-front-of")]
         assert colour[a] == colour[b]
         assert scene.clean_image.is_file() and scene.image.is_file()
+
+
+def test_mask_contact_terms_tell_resting_on_from_boxes_that_overlap() -> None:
+    """A ball resting on a cube touches it with its lower outline; a ball beside the cube whose box overlaps
+    the cube's box does not touch it at all. Off (the default), the relation features are as before."""
+    import torch
+
+    from lsp_torch.perception.features import MASK_REL_NAMES, FeatureParams
+
+    image = np.full((120, 160, 3), 200, np.uint8)
+    cube = np.zeros((120, 160), bool)
+    cube[60:100, 40:80] = True
+    on = np.zeros_like(cube)
+    cv2.circle(on.view(np.uint8), (60, 48), 11, 1, -1)  # bottom at row 59: resting on the cube's top
+    beside = np.zeros_like(cube)
+    cv2.circle(beside.view(np.uint8), (95, 55), 11, 1, -1)  # its box reaches into the cube's box's rows
+    segments = [Segment(_box(m), m) for m in (cube, on, beside)]
+    plain = scene_features(image, segments)
+    rel = scene_features(image, segments, FeatureParams(mask_relations=True)).rel
+    assert plain.rel.shape[2] == len(REL_NAMES) + len(REL3D_NAMES)
+    assert rel.shape[2] == plain.rel.shape[2] + len(MASK_REL_NAMES)
+    assert torch.equal(rel[:, :, : plain.rel.shape[2]], plain.rel)
+    rests, touches = rel[:, :, -2], rel[:, :, -1]
+    assert rests[1, 0] > 0.4 and touches[1, 0] > 0.1  # the ball on the cube: its lowest pixels lie on it
+    assert rests[2, 0] == 0 and touches[2, 0] == 0  # the ball beside it
+    assert rests[0, 1] == 0  # the cube does not rest on the ball
+    assert torch.all(rel[range(3), range(3)] == 0)
+
+
+def _box(mask: np.ndarray) -> tuple[int, int, int, int]:
+    ys, xs = np.nonzero(mask)
+    return int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1)

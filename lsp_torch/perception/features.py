@@ -8,7 +8,8 @@ Relation features: overlap, centre and edge offsets normalised by box sizes, dis
 contact of one box's bottom edge with the other's top. When segments come from depth (their ``box3d`` in the
 table frame), both gain metric terms: the 3D extent of each segment, and per pair support (one resting on the
 other), height difference, distance and the sideways and depth offsets in metres; they are zero without depth,
-so RGB and RGB-D scenes share one feature layout.
+so RGB and RGB-D scenes share one feature layout. With ``mask_relations`` the pairs also get contact terms from
+the segments' pixels rather than their boxes (a box that holds a second object says both touch it).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import torch
 from lsp_torch.perception.segmentation import Segment
 
 __all__ = ["FeatureParams", "SceneFeatures", "scene_features", "CAT_BLOCKS", "REL_NAMES", "REL3D_NAMES",
-           "GEOMETRY_NAMES"]
+           "MASK_REL_NAMES", "GEOMETRY_NAMES"]
 
 GEOMETRY_NAMES = (
     "area", "width", "height", "centre_x", "centre_y", "left", "top", "right", "bottom",
@@ -34,6 +35,9 @@ REL_NAMES = (
     "distance", "log_area_ratio", "horizontal_overlap", "contact_on_top", "contact_below",
 )  # fmt: skip
 REL3D_NAMES = ("support_3d", "height_difference_3d", "distance_3d", "dx_3d", "dz_3d")
+#: With ``mask_relations``: the share of the first segment's lower outline lying on the second's pixels (resting
+#: on it in the picture), and the share of its whole outline that does (touching it).
+MASK_REL_NAMES = ("mask_rests_on", "mask_touches")
 SHAPE3D_NAMES = ("width_3d", "height_3d", "depth_3d")
 CAT_BLOCKS = ("hog", "color", "geometry", "shape3d")
 #: The vertical gap (in heights of the first box) at which the picture's "on"/"below" evidence peaks, and its
@@ -53,6 +57,8 @@ class FeatureParams:
     hog_block: int = 16
     hog_bins: int = 9
     color_bins: int = 4  # per channel, so color_bins**3 histogram bins
+    mask_relations: bool = False  # add the mask contact terms (MASK_REL_NAMES) to the relation features
+    mask_contact_px: int = 3  # px: how near another segment's pixels must lie to touch an outline
 
 
 @dataclass
@@ -190,6 +196,28 @@ def _pairs_3d(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return out
 
 
+def _pairs_masks(segments: list[Segment], contact_px: int) -> np.ndarray:
+    """``[E, E, len(MASK_REL_NAMES)]`` contact of (first=row, second=column) from the segments' pixels (zero for
+    a segment without a mask)."""
+    n = len(segments)
+    out = np.zeros((n, n, len(MASK_REL_NAMES)))
+    masks = [s.mask if s.mask is not None and s.mask.any() else None for s in segments]
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * contact_px + 1,) * 2)
+    near = [cv2.dilate(m.astype(np.uint8), kernel).astype(bool) if m is not None else None for m in masks]
+    for i, m in enumerate(masks):
+        if m is None:
+            continue
+        outline = m & ~cv2.erode(m.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+        lower = m.copy()
+        lower[:-1] &= ~m[1:]  # pixels with none of the segment below them
+        for j, other in enumerate(near):
+            if j == i or other is None:
+                continue
+            out[i, j, 0] = (lower & other).sum() / max(lower.sum(), 1)
+            out[i, j, 1] = (outline & other).sum() / max(outline.sum(), 1)
+    return out
+
+
 def scene_features(
     image_bgr: np.ndarray, segments: list[Segment], params: FeatureParams | None = None
 ) -> SceneFeatures:
@@ -222,7 +250,10 @@ def scene_features(
     rel = _pairs(boxes, width, height) if segments else np.zeros((0, 0, len(REL_NAMES)))
     n = len(segments)
     rel3d = _pairs_3d(lo, hi) if has_3d else np.zeros((n, n, len(REL3D_NAMES)))
-    rel = np.concatenate([rel, rel3d], axis=2)
+    parts = [rel, rel3d]
+    if p.mask_relations:
+        parts.append(_pairs_masks(segments, p.mask_contact_px))
+    rel = np.concatenate(parts, axis=2)
     return SceneFeatures(
         cat=torch.tensor(cat, dtype=torch.float32),
         rel=torch.tensor(rel, dtype=torch.float32),

@@ -28,6 +28,8 @@ from lsp_torch.perception.segmentation import Segment, SegmentationParams, oracl
 __all__ = ["PerceivedScene", "Perceiver", "read_image", "SEGMENTATION_MODES"]
 
 SEGMENTATION_MODES = ("auto", "oracle")
+#: Feature settings added after caches were written, at the value that computes what was computed before them.
+FEATURES_ADDED = {"mask_relations": False, "mask_contact_px": 3}
 CACHE_VERSION = 4  # part of the cache key: raise it whenever segmentation or feature code computes something else
 POINTING_MARGIN = 0.005
 
@@ -166,7 +168,8 @@ class Perceiver:
             "depth": asdict(self.depth) if scene.depth_image is not None else None,
             "user_depth": scene.extra.get("user_depth"),
             "camera": scene.extra.get("camera"),
-            "feat": asdict(self.features),
+            "feat": {k: v for k, v in asdict(self.features).items()
+                     if k not in FEATURES_ADDED or v != FEATURES_ADDED[k]},  # caches from before they existed stay
             "oracle": [o.bbox for o in scene.objects] if self.mode == "oracle" else None,
         }
         h.update(json.dumps(settings, sort_keys=True).encode())
