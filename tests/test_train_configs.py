@@ -196,3 +196,24 @@ def test_every_launcher_composes(launcher):
                          cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=120)  # fmt: skip
     assert run.returncode == 0, run.stderr[-2000:]
     assert "_target_: hydra_plugins" in run.stdout
+
+
+def test_a_variant_trained_for_an_evaluation_gets_every_setting_it_was_given():
+    """``evaluate.py features.mask_relations=true segmentation.params.color_step=10 ...`` trains its variants with
+    those settings (they were dropped before: the variant was trained on other features than it was tested on)."""
+    from lsp_torch.evaluation.denotation import _variant_cfg
+
+    given = ["data=gre3d3", "features.mask_relations=true", "segmentation.params.color_step=10", "parser.beam=7",
+             "trainer.exclusivity.weight=0.3", "trainer.resume=true", "parser.rules=[forward_application]"]
+    variant = _variant_cfg(_evaluate(given), "lsp")
+    assert variant.model.name == "lsp" and variant.features.mask_relations is True
+    assert variant.segmentation.params.color_step == 10 and variant.parser.beam == 7
+    assert list(variant.parser.rules) == ["forward_application"] and variant.trainer.exclusivity.weight == 0.3
+    assert variant.trainer.resume is False  # how a run is carried out is the variant's own
+    plain = _variant_cfg(_evaluate(["data=gre3d3"]), "lsp")
+    assert plain.features.mask_relations is False and plain.segmentation.params.color_step == 18
+
+
+def _evaluate(overrides: list[str]):  # type: ignore[no-untyped-def]
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        return compose("evaluate", overrides=["task=all_objects", *overrides])

@@ -38,21 +38,49 @@ log = logging.getLogger(__name__)
 VARIANTS = ("lsp_det", "lsp_det_relational", "lsp_det_soft", "lsp")
 
 
+#: Config nodes a variant trained on demand takes from the evaluation's config, every setting of them.
+SHARED_NODES = ("trainer", "segmentation", "features", "parser")
+#: ... except how a run is carried out, which the variant's own training decides.
+NOT_SHARED = ("trainer.resume", "trainer.overwrite")
+
+
 def _variant_cfg(cfg: DictConfig, variant: str, by_generator: bool = False) -> DictConfig:
-    """The training config of one model variant, sharing data, split, segmentation, seed and the trainer's
-    settings with ``cfg`` (``task.train_overrides`` come last). The corpus is named by its folder, or with
-    ``by_generator`` a generated corpus by its generator settings, as a ``train.py`` run names it."""
+    """The training config of one model variant, sharing data, split, seed and every setting of the trainer,
+    segmentation, features and parser with ``cfg`` (``task.train_overrides`` come last). The corpus is named by
+    its folder, or with ``by_generator`` a generated corpus by its generator settings, as a ``train.py`` run
+    names it."""
     overrides = [f"model={variant}", f"split={cfg.split}", f"seed={cfg.seed}", f"folds={cfg.folds}",
                  f"segmentation={cfg.segmentation.mode}", f"data={cfg.data.name}",
                  f"paths.cache_dir={resolve_path(cfg.paths.cache_dir)}", f"solver={cfg.solver.name}"]  # fmt: skip
     if by_generator and cfg.data.get("generator") is not None and cfg.data.get("root") is None:
         generator = flatten(OmegaConf.to_container(cfg.data.generator, resolve=True))  # type: ignore[arg-type]
-        overrides += [f"data.generator.{k}={v}" for k, v in generator.items()]
+        overrides += [f"data.generator.{k}={_override_value(v)}" for k, v in generator.items()]
     else:
         overrides += [f"data.root={data_root(cfg)}", f"data.gold_lexicon={gold_lexicon_path(cfg)}"]
-    trainer = flatten(OmegaConf.to_container(cfg.trainer, resolve=True))  # type: ignore[arg-type]
-    overrides += [f"trainer.{k}={v}" for k, v in trainer.items() if k not in ("resume", "overwrite")]
-    overrides += list(cfg.task.get("train_overrides", []))
+    base, asked = _shared(_compose_train(overrides)), _shared(cfg)
+    overrides += [f"{k}={_override_value(v)}" for k, v in asked.items() if k not in NOT_SHARED and base.get(k) != v]
+    return _compose_train([*overrides, *cfg.task.get("train_overrides", [])])
+
+
+def _shared(cfg: DictConfig) -> dict[str, Any]:
+    return {f"{node}.{k}": v for node in SHARED_NODES
+            for k, v in flatten(OmegaConf.to_container(cfg[node], resolve=True)).items()}  # type: ignore[arg-type]  # fmt: skip
+
+
+def _override_value(value: Any) -> str:
+    """``value`` as Hydra's override grammar reads it back."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int | float):
+        return repr(value)
+    if isinstance(value, list | tuple):
+        return "[" + ",".join(_override_value(v) for v in value) + "]"
+    return "'" + str(value).replace("'", "\\'") + "'"
+
+
+def _compose_train(overrides: list[str]) -> DictConfig:
     if GlobalHydra.instance().is_initialized():
         return compose("train", overrides=overrides)
     with initialize_config_dir(config_dir=str(PROJECT_ROOT / "conf"), version_base="1.3"):
