@@ -137,6 +137,23 @@ def test_resume_equals_uninterrupted(tmp_path):
     assert len(trainer.history) == 3
 
 
+def test_dropping_compiled_structures_changes_nothing(monkeypatch):
+    """Structures evicted from the model's bounded cache are rebuilt; training sees the same answers."""
+    scenes, instances = _world(8)
+    settings = TrainerSettings(epochs=2, progress=False, eval_every=0)
+    kept = _model(instances, scenes, "lsp_det")
+    Trainer(kept, settings).fit(instances, scenes)
+    cap = kept._structure_vars // 2
+    monkeypatch.setattr("lsp_torch.learning.model.STRUCTURE_VARS_MAX", cap)
+    bounded = _model(instances, scenes, "lsp_det")
+    Trainer(bounded, settings).fit(instances, scenes)
+    assert bounded._structure_vars <= cap
+    assert len(bounded._structures) < len(kept._structures)
+    for a, b in zip(kept.parameters(), bounded.parameters(), strict=True):
+        assert torch.equal(a, b)
+    assert evaluate_instances(kept, instances, scenes) == evaluate_instances(bounded, instances, scenes)
+
+
 def test_model_state_round_trip():
     scenes, instances = _world(4)
     model = _model(instances, scenes, "lsp_det")

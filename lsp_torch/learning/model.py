@@ -6,6 +6,7 @@ section VII-B does, optionally restricted to denotations of exactly one object.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -29,6 +30,12 @@ __all__ = ["ModelSettings", "InferenceStats", "Candidate", "Decision", "LSPModel
 #: Universal POS tags, for the ``skip:<tag>`` parse features.
 UPOS = ("ADJ", "ADP", "ADV", "AUX", "CCONJ", "DET", "INTJ", "NOUN", "NUM", "PART", "PRON", "PROPN", "PUNCT",
         "SCONJ", "SYM", "VERB", "X")  # fmt: skip
+
+#: Variables of the LP structures a model keeps compiled (least recently used dropped first). Each keeps its
+#: solvers' workspaces, ~9 KB a variable once the exact fallbacks have run on it (Stars2); 15-object scenes reach
+#: ~1,000 variables a structure and new parses bring new shapes every epoch. Dropping one costs only its
+#: recompilation: every solve starts afresh, so answers do not depend on what was kept.
+STRUCTURE_VARS_MAX = 200_000
 
 
 @dataclass(frozen=True)
@@ -142,7 +149,8 @@ class LSPModel:
                                    init_scale=init_scale, generator=gen)  # fmt: skip
         self.parse_scorer = ParseScorer(self.parse_feature_names(lexicon, settings.rules), settings.init_weights)
         self.solver = make_solver(solver) if isinstance(solver, str) else solver
-        self._structures: dict[tuple, LPStructure] = {}
+        self._structures: OrderedDict[tuple, LPStructure] = OrderedDict()
+        self._structure_vars = 0
         self._parses: tuple[bytes, dict[tuple[Token, ...], tuple[int, list[tuple[int, Candidate]]]]] = (b"", {})
 
     # ------------------------------------------------------------ parts
@@ -198,9 +206,16 @@ class LSPModel:
         one = (s.one_object if one_object is None else one_object) and kind is ProblemKind.PREDICT
         key, cats, rels = structure_key(graph, num_entities, kind, s.reading, one)
         full_key = (key, s.soft_penalty if s.reading == "soft" else None)
-        if full_key not in self._structures:
-            self._structures[full_key] = build_structure(graph, num_entities, kind, s.reading, one, s.soft_penalty)[0]
-        return self._structures[full_key], cats, rels
+        got = self._structures.get(full_key)
+        if got is None:
+            got = build_structure(graph, num_entities, kind, s.reading, one, s.soft_penalty)[0]
+            self._structures[full_key] = got
+            self._structure_vars += got.num_vars
+            while self._structure_vars > STRUCTURE_VARS_MAX and len(self._structures) > 1:
+                self._structure_vars -= self._structures.popitem(last=False)[1].num_vars
+        else:
+            self._structures.move_to_end(full_key)
+        return got, cats, rels
 
     def slot_scores(self, cats: tuple, rels: tuple, cat_np: np.ndarray, rel_np: np.ndarray) -> tuple:
         """The scores ``[S_c, E]``, ``[S_r, E, E]`` of a structure's slots."""
