@@ -67,6 +67,7 @@ bench: setup
 	$(PY) benchmarks/inference.py --out $(OUT)/bench_inference.json
 	$(PY) benchmarks/train_cv.py --out $(OUT)/bench_train_cv.json --baseline 079aee6
 	$(PY) benchmarks/scaling.py --out $(OUT)/bench_scaling.json --plot $(OUT)/scaling.png
+	$(PY) benchmarks/memory.py --out $(OUT)/bench_memory.json
 	$(PY) benchmarks/generation.py --run-dir $(OUT)/denotation/lsp_det --out $(OUT)/bench_generation.json
 
 # Debian's Chromium and ChromeDriver for the browser tests, espeak-ng for spoken descriptions (installed as root

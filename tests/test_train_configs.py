@@ -125,8 +125,9 @@ def test_tensorboard_events_hold_scalars_text_images_and_hparams(small_corpus, t
     fold.Reload()
     tags = fold.Tags()
     for tag in ("loss/hinge", "accuracy/train", "accuracy/heldout", "inference/lp_integral_rate",
-                "inference/presupposition_relaxed", "inference/solve_seconds"):  # fmt: skip
+                "inference/presupposition_relaxed", "inference/solve_seconds", "resources/peak_rss_mb"):  # fmt: skip
         assert tag in tags["scalars"], tag
+    assert fold.Scalars("resources/peak_rss_mb")[-1].value > 50  # torch alone holds more than 50 MB
     assert tags["images"] and any("parses" in t for t in tags["tensors"])
     run = EventAccumulator(str(tmp_path / "run" / "tensorboard"))
     run.Reload()

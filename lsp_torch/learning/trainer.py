@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import logging
 import pickle
+import resource
+import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
@@ -37,6 +39,12 @@ __all__ = ["TrainerSettings", "Trainer", "EpochLogger", "Step", "evaluate_instan
 
 log = logging.getLogger(__name__)
 CHECKPOINT = "checkpoint.pt"
+
+
+def peak_rss_mb() -> float:
+    """This process's peak resident memory so far, in MB (what an out-of-memory kill is decided on)."""
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / 2**20 if sys.platform == "darwin" else peak / 2**10  # bytes on macOS, KB on Linux
 
 
 @dataclass(frozen=True)
@@ -342,6 +350,7 @@ class Trainer:
             if s.eval_every and ((epoch + 1) % s.eval_every == 0 or epoch + 1 == s.epochs):
                 metrics |= self._evaluate(epoch, train, features, held_out)
             metrics["epoch_seconds"] = time.perf_counter() - t0
+            metrics["peak_rss_mb"] = peak_rss_mb()
             self.history.append(metrics)
             if self.logger is not None:
                 self.logger.epoch(epoch, metrics, model)
