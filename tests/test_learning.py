@@ -6,7 +6,7 @@ import torch
 
 from lsp_torch.inference.ilp import ProblemKind
 from lsp_torch.learning.data import Instance
-from lsp_torch.learning.model import InferenceStats, LSPModel, ModelSettings
+from lsp_torch.learning.model import InferenceStats, LSPModel, ModelSettings, _free_value
 from lsp_torch.learning.normalizer import FeatureNormalizer
 from lsp_torch.learning.trainer import Trainer, TrainerSettings, evaluate_instances, hinge_terms
 from lsp_torch.perception.features import SceneFeatures
@@ -135,6 +135,41 @@ def test_resume_equals_uninterrupted(tmp_path):
     for a, b in zip(straight.parameters(), resumed.parameters(), strict=True):
         assert torch.allclose(a, b, atol=1e-6)
     assert len(trainer.history) == 3
+
+
+def test_a_candidate_is_left_at_its_lp_bound_only_when_the_bound_cannot_win():
+    """Candidate a's relaxation is fractional (its LP bound above its exact optimum); candidate b's parse score
+    puts b's total above a's bound (a is never made exact), between a's optimum and bound (a must be solved to
+    lose), or below a's optimum (a wins, and b's bound, its total, leaves b unsolved)."""
+    scenes, instances = _world(3)
+    model = _model(instances, scenes, "lsp_det")
+    a = model.candidates(tokenize("the red ball left of the blue cube"), 1)[0]
+    b = model.candidates(tokenize("the blue cube"), 1)[0]
+    C, R, E = len(model.grounding.cat_index), len(model.grounding.rel_index), 8
+    rng = np.random.default_rng(0)
+    kind, checked = ProblemKind.LOSS, 0
+    for _ in range(200):
+        cat, rel = rng.normal(size=(C, E)), rng.normal(size=(R, E, E))
+        gold = np.zeros(E, dtype=bool)
+        gold[rng.integers(E)] = True
+        values = []
+        for cand in (a, b):
+            s, cats, rels = model.structure(cand.graph, E, kind)
+            cs, rs = model.slot_scores(cats, rels, cat, rel)
+            r = model.solver.relax(s, cs, rs, gold)
+            values.append((r.bound - _free_value(cs, rs), model.solver.complete(s, r).objective - _free_value(cs, rs)))
+        (a_bound, a_exact), (_, b_exact) = values
+        if a_bound - a_exact < 0.05:
+            continue
+        cases = ((a_bound + 0.01, b, 1), ((a_bound + a_exact) / 2, b, 0), (a_exact - 0.01, a, 1))
+        for b_total, winner, pruned in cases:
+            stats = InferenceStats()
+            d = model.decide([a, b], np.array([0.0, b_total - b_exact]), cat, rel, kind, gold, stats)
+            assert d is not None, b_total
+            assert (d.candidate.parse is winner.parse, stats.pruned) == (True, pruned), (b_total, a_bound, a_exact)
+            assert d.total == pytest.approx(b_total if winner is b else a_exact)
+        checked += 1
+    assert checked >= 3
 
 
 def test_dropping_compiled_structures_changes_nothing(monkeypatch):

@@ -31,7 +31,7 @@ from scipy.optimize import Bounds, LinearConstraint, milp
 
 from lsp_torch.inference.ilp import LPStructure, ProblemKind
 
-__all__ = ["Solution", "Solver", "SOLVERS", "make_solver", "canonical", "with_referent", "bounded_lp"]
+__all__ = ["Solution", "Relaxation", "Solver", "SOLVERS", "make_solver", "canonical", "with_referent", "bounded_lp"]
 
 INTEGRALITY_TOL = 1e-4
 FEASIBILITY_TOL = 1e-6
@@ -71,6 +71,23 @@ class Solution:
         return self.x[s.root_vars]
 
 
+@dataclass
+class Relaxation:
+    """A problem's LP relaxation as ``Solver.relax`` solved it: cost, equality right-hand side, the loss's
+    constant, the LP answer (None: infeasible) and the time taken."""
+
+    c: np.ndarray
+    b_eq: np.ndarray
+    const: float
+    x: np.ndarray | None
+    seconds: float
+
+    @property
+    def bound(self) -> float:
+        """An upper bound on the maximised ILP objective (−inf when even the relaxation is infeasible)."""
+        return float("-inf") if self.x is None else float(-(self.c @ self.x)) + self.const
+
+
 def _feasible(s: LPStructure, x: np.ndarray, b_eq: np.ndarray) -> bool:
     if s.A_ub.shape[0] and (s.A_ub @ x - s.b_ub).max() > FEASIBILITY_TOL:
         return False
@@ -96,6 +113,17 @@ class Solver:
         gold: np.ndarray | None = None,
     ) -> Solution:
         """Maximise the ILP objective for these scores (``[S_c, E]``, ``[S_r, E, E]``) and γ* (bool ``[E]``)."""
+        return self.complete(s, self.relax(s, cat_scores, rel_scores, gold))
+
+    def relax(
+        self,
+        s: LPStructure,
+        cat_scores: np.ndarray,
+        rel_scores: np.ndarray,
+        gold: np.ndarray | None = None,
+    ) -> Relaxation:
+        """The LP relaxation of ``solve``'s problem: its ``bound`` is at least the ILP's optimum, so a caller
+        comparing several problems can leave unsolved those whose bound cannot win (``complete`` the rest)."""
         if s.kind is not ProblemKind.PREDICT and gold is None:
             raise ValueError(f"a {s.kind.value} problem needs the gold denotation")
         if gold is not None and gold.shape != (s.num_entities,):
@@ -105,6 +133,13 @@ class Solver:
         b_eq = s.rhs_eq(gold)
         const = float(gold.sum()) if s.kind is ProblemKind.LOSS and gold is not None else 0.0
         x = self._lp(s, c, b_eq)
+        return Relaxation(c, b_eq, const, x, time.perf_counter() - t0)
+
+    def complete(self, s: LPStructure, r: Relaxation) -> Solution:
+        """The exact 0/1 optimum from its relaxation ``r``: the rounded LP answer where it is one, else a vertex
+        re-solve, else the branch and bound."""
+        t0 = time.perf_counter() - r.seconds
+        c, b_eq, const, x = r.c, r.b_eq, r.const, r.x
         if x is None:
             return Solution("infeasible", float("-inf"), None, False, False, time.perf_counter() - t0)
         if self.exact:
@@ -414,7 +449,7 @@ class ClarabelSolver(Solver):
             return None
         if "Solved" not in status:  # almost solved, iteration limit: let the exact solver decide
             return _milp(s, c, b_eq)
-        return np.asarray(sol.x[: s.num_vars])
+        return np.array(sol.x[: s.num_vars])  # a copy: the solver object is shared by problems of one structure
 
 
 class CvxpySolver(Solver):

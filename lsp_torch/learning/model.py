@@ -67,6 +67,7 @@ class InferenceStats:
     relaxed: int = 0  # decisions whose presuppositions no parse could meet, so they were dropped
     no_parse: int = 0  # training instances with no candidate parse
     gold_infeasible: int = 0  # training instances no candidate can explain
+    pruned: int = 0  # candidates left at their LP relaxation: its bound showed they could not be the best
 
     def count(self, sol: Solution) -> None:
         self.solves += 1
@@ -109,6 +110,16 @@ class Decision:
     def referents(self) -> list[int]:
         """The indices of the segments the root denotes."""
         return np.flatnonzero(self.denotation).tolist()
+
+
+#: Relative margin by which a candidate's LP bound must fall short of the best exact total to be left unsolved
+#: (the LP optimum is an interior point's, good to ~1e-8).
+PRUNE_TOL = 1e-6
+
+
+def _by_bound(option: tuple) -> tuple[float, int]:
+    """Highest LP bound first, candidate order among equal bounds."""
+    return (-option[0], option[1])
 
 
 def _free_value(cat_slots: np.ndarray, rel_slots: np.ndarray) -> float:
@@ -240,8 +251,8 @@ class LSPModel:
         are relaxed (and counted) rather than left to stall. ``knowledge`` adds disagreeing with the gold
         knowledge base to the loss (``total`` is then f + Δ without the root's Hamming loss's constant)."""
         for relax in (False, True):
-            best: Decision | None = None
-            for cand, pscore in zip(candidates, parse_scores, strict=True):
+            options = []
+            for i, (cand, pscore) in enumerate(zip(candidates, parse_scores, strict=True)):
                 graph = strip_marks(cand.graph) if relax else cand.graph
                 if relax and not cand.graph.marked:
                     continue
@@ -250,14 +261,28 @@ class LSPModel:
                 const = 0.0
                 if knowledge is not None:
                     cs, rs, const = knowledge.adjust(cats, rels, cs, rs)
-                sol = self.solver.solve(s, cs, rs, gold)
+                r = self.solver.relax(s, cs, rs, gold)
+                offset = (float(pscore), _free_value(cs, rs), const)
+                options.append((offset[0] + r.bound - offset[1] + offset[2], i, cand, graph, s, cats, rels, offset, r))
+            # The exact solves in order of their LP bounds; a candidate whose bound is below the best total found
+            # cannot win, so its relaxation is never made exact (the fallbacks of large scenes mostly live there).
+            best: Decision | None = None
+            best_i = len(candidates)
+            for bound, i, cand, graph, s, cats, rels, (pscore, free, const), r in sorted(options, key=_by_bound):
+                if best is not None and r.x is not None and bound < best.total - PRUNE_TOL * max(1.0, abs(best.total)):
+                    if stats is not None:
+                        stats.pruned += 1
+                        stats.solve_seconds += r.seconds
+                    continue
+                sol = self.solver.complete(s, r)
                 if stats is not None:
                     stats.count(sol)
                 if not sol.feasible:
                     continue
-                total = float(pscore) + sol.objective - _free_value(cs, rs) + const
-                if best is None or total > best.total:
+                total = pscore + sol.objective - free + const
+                if best is None or total > best.total or (total == best.total and i < best_i):
                     best = Decision(replace(cand, graph=graph), sol, s, cats, rels, total, relaxed=relax)
+                    best_i = i
             if best is not None:
                 if relax and stats is not None:
                     stats.relaxed += 1

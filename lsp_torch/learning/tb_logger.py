@@ -27,6 +27,7 @@ SCALARS = {
     "presupposition_relaxed": "inference/presupposition_relaxed",
     "gold_infeasible": "inference/gold_infeasible",
     "solve_seconds": "inference/solve_seconds",
+    "pruned": "inference/candidates_pruned",
     "epoch_seconds": "time/epoch_seconds",
     "peak_rss_mb": "resources/peak_rss_mb",
 }
