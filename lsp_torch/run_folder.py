@@ -45,7 +45,11 @@ ADDED_KEYS = {"model.soft_penalty": 1.0, "data.generator.scene.same_colour_stack
               "trainer.exclusivity.min_count": 5, "trainer.exclusivity.tolerance": 0.05,
               "trainer.exclusivity.function_share": 0.2, "trainer.knowledge_loss": 0.0,
               "data.generator.render.table_albedo": [0.62, 0.56, 0.47], "data.generator.render.depth": True,
-              "features.mask_relations": False, "features.mask_contact_px": 3}
+              "features.mask_relations": False, "features.mask_contact_px": 3,
+              # the stack split (session 13): RGB-D runs from before it saw same-coloured stacks as one segment
+              "segmentation.depth.face_bin": 0.004, "segmentation.depth.face_min_px": 100,
+              "segmentation.depth.face_peak": 4.0, "segmentation.depth.stack_inside": 0.5,
+              "segmentation.depth.stack_min_width": 0.035, "segmentation.depth.face_degrees": 25.0}
 #: Files of a fold that ``trainer.overwrite=true`` removes.
 FOLD_FILES = ("model.pt", "checkpoint.pt", FINGERPRINT_FILE, "lexicon.json", "config.yaml")
 

@@ -190,6 +190,41 @@ def test_rgbd_segmentation_filters_thin_boxes_and_segments_behind_the_user() -> 
     assert len(segs) == 3  # without the aspect-ratio filter the pencil is a segment
 
 
+def _iou(a: np.ndarray, b: np.ndarray) -> float:
+    return float((a & b).sum() / max((a | b).sum(), 1))
+
+
+@pytest.mark.parametrize(
+    "layout, n",
+    [
+        ("can on a box", 2), ("mug on a book", 2), ("box on a book", 2),  # stacks of one colour
+        ("can beside a box", 2),  # touching in the image, of one colour, the taller one behind
+        ("bottle", 1), ("bowl", 1), ("box", 1),  # a neck on a body, a bowl's floor: one object each
+    ],
+)  # fmt: skip
+def test_same_coloured_objects_are_split_where_one_stands_on_or_beside_another(layout: str, n: int) -> None:
+    """RGB-D segmentation of hand-built scenes of one colour: each object one segment, IoU >= 0.8 with its
+    rendered mask, and single objects with faces below their top (a bottle's shoulder) stay whole."""
+    objects = {
+        "can on a box": lambda: [box := _obj("o0", "box", -0.05, 0.35, "red"),
+                                 _obj("o1", "can", -0.05, 0.35, "red", support=box, size="small")],
+        "mug on a book": lambda: [book := _obj("o0", "book", 0.0, 0.35, "green"),
+                                  _obj("o1", "mug", 0.0, 0.35, "green", support=book, size="small")],
+        "box on a book": lambda: [book := _obj("o0", "book", 0.0, 0.35, "blue"),
+                                  _obj("o1", "box", 0.0, 0.35, "blue", support=book, size="small")],
+        "can beside a box": lambda: [_obj("o0", "box", -0.03, 0.30, "yellow", size="small"),
+                                     _obj("o1", "can", 0.04, 0.36, "yellow")],
+        "bottle": lambda: [_obj("o0", "bottle", 0.0, 0.35, "purple")],
+        "bowl": lambda: [_obj("o0", "bowl", 0.0, 0.35, "orange")],
+        "box": lambda: [_obj("o0", "box", 0.0, 0.35, "orange")],
+    }[layout]()
+    shot, cam = _hand_scene(objects)
+    segs, _ = segment_rgbd(shot.rgb[:, :, ::-1].copy(), shot.depth_mm, cam.intrinsics())
+    assert len(segs) == n
+    for i in range(n):
+        assert max(_iou(s.mask, shot.instance == i) for s in segs) >= 0.8, objects[i].category
+
+
 def _visible_box(mask: np.ndarray) -> tuple[int, int, int, int]:
     ys, xs = np.nonzero(mask)
     return int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1)

@@ -37,3 +37,13 @@ depth:
   floor_snap: 0.02      # m; a box starting lower reaches down to the table
   touch_px: 5           # px; square grown by when testing that parts touch
   behind_overlap: 0.7   # share of the narrower part's width shared by parts one behind the other
+  # Same-coloured objects on or beside one another: a part with a horizontal face (normals up, a peak of its
+  # height histogram) below its top splits at the face's height; what rises above stands on the face (a stack)
+  # or beside it (its points outside the face's footprint follow it down). Fitted on the synthetic RGB-D
+  # renders with same-coloured stacks (data.generator.scene.same_colour_stacks=1.0 stack_share=1.0, seed 0)
+  face_bin: 0.004       # m; height band of a face
+  face_min_px: 100      # px; a face smaller than this supports nothing
+  face_peak: 4.0        # a face holds this many times the pixels of the part's median height band
+  face_degrees: 25.0    # a face's normals lie within this of the table's up axis
+  stack_inside: 0.5     # share of what rises above the face that stands over its footprint, for a stack
+  stack_min_width: 0.035  # m; narrower upper parts stay with what they stand on (a bottle's neck on its body)

@@ -5,7 +5,9 @@ behind the user, boxes with aspect ratio beyond 1:10).
 The table is found first, as the dominant plane of the point cloud (RANSAC, then least squares); only points
 above it are grown into regions. Its plane gives the table frame (``y`` up from the table, ``x`` along the
 camera's right, ``z`` away), in which each segment gets a 3D box: what pointing rays are cast against and what
-the 3D relation features read.
+the 3D relation features read. Colour and depth cannot part two objects of one colour where one stands on or
+against the other, so a part whose horizontal face (a support's top) lies below its top is split at the face's
+height.
 """
 
 from __future__ import annotations
@@ -40,6 +42,12 @@ class DepthParams:
     floor_snap: float = 0.02  # metres; a 3D box starting lower than this reaches down to the table
     touch_px: int = 5  # px; the square that regions are grown by when testing that two parts touch in the image
     behind_overlap: float = 0.7  # share of the narrower part's width two parts share when one stands behind the other
+    face_bin: float = 0.004  # metres; height band of a horizontal face (a support's top) within a part
+    face_min_px: int = 100  # px; a face smaller than this supports nothing
+    face_peak: float = 4.0  # a face holds this many times the pixels of the part's median height band
+    stack_inside: float = 0.5  # share of what rises above a face that stands over its footprint: a stack
+    stack_min_width: float = 0.035  # metres; narrower upper parts stay with their support (a bottle's neck)
+    face_degrees: float = 25.0  # a face's normals are within this of the table's up axis
 
 
 @dataclass(frozen=True)
@@ -120,7 +128,7 @@ def segment_rgbd(
     parts = [_Part(objects == g, lab, local, p.touch_px) for g in np.unique(objects[objects >= 0])]
     limit = user_depth if user_depth is not None else p.max_depth
     segments = []
-    for part in _merge_parts(parts, p):
+    for part in _split_stacks(_merge_parts(parts, p), lab, local, _facing_up(local, p), p):
         if np.median(z[part.mask]) > limit:
             continue  # behind the user
         ys, xs = np.nonzero(part.mask)
@@ -219,3 +227,78 @@ def _merge_parts(parts: list[_Part], p: DepthParams) -> list[_Part]:
             if merged:
                 break
     return parts
+
+
+def _facing_up(local: np.ndarray, p: DepthParams) -> np.ndarray:
+    """Pixels whose surface normal (from the table-frame point map's image gradients) is within
+    ``face_degrees`` of the table's up axis."""
+    normal = np.cross(np.gradient(local, axis=1), np.gradient(local, axis=0))
+    length = np.linalg.norm(normal, axis=2)
+    return np.abs(normal[..., 1]) >= np.cos(np.radians(p.face_degrees)) * np.maximum(length, 1e-12)
+
+
+def _split_stacks(parts: list[_Part], lab: np.ndarray, local: np.ndarray, up: np.ndarray, p: DepthParams
+                  ) -> list[_Part]:  # fmt: skip
+    """Split parts that are one object standing on another of its colour: the support's top is a horizontal
+    face (a peak of the part's height histogram) below the part's top, and what rises above it stands over
+    the face's footprint (a bowl's walls surround its floor instead) and is wider than a bottle's neck."""
+    out: list[_Part] = []
+    todo = list(parts)
+    while todo:
+        part = todo.pop()
+        upper = _stacked_on_face(part.mask, local, up, p)
+        if upper is None:
+            out.append(part)
+            continue
+        todo.append(_Part(part.mask & ~upper, lab, local, p.touch_px))
+        todo.append(_Part(upper, lab, local, p.touch_px))
+    return out
+
+
+def _stacked_on_face(mask: np.ndarray, local: np.ndarray, up: np.ndarray, p: DepthParams) -> np.ndarray | None:
+    """The mask of the object that rises above the lowest horizontal face of ``mask`` that ends an object, or
+    None. What rises above stands on the face (a stack), or beside or in front of it (a taller object of the
+    same colour, whose points below the face's height are then the ones outside the face's footprint); walls
+    around the face (a bowl's floor) split nothing."""
+    q, facing = local[mask], up[mask]
+    y, xz = q[:, 1], q[:, [0, 2]]
+    if len(y) < 2 * p.face_min_px:
+        return None
+    bins = np.floor((y - y.min()) / p.face_bin).astype(int)
+    counts, every = np.bincount(bins[facing], minlength=bins.max() + 1), np.bincount(bins)
+    floor = p.face_peak * np.median(every[every > 0])
+    for b in np.nonzero((counts >= p.face_min_px) & (counts >= floor))[0]:
+        if b + 1 < len(counts) and counts[b + 1] > counts[b]:
+            continue  # not the peak of its face
+        above = y > y.min() + (b + 1.5) * p.face_bin  # the face's band and one more for depth noise
+        if above.sum() < p.face_min_px:
+            continue
+        face = (bins == b) & facing
+        over_face = _in_hull(xz[face], xz)
+        if over_face[above].mean() < p.stack_inside:  # not standing on the face: beside it, or around it
+            if _in_hull(xz[above], xz[face].mean(0, keepdims=True))[0]:
+                continue  # walls around the face
+            above = above | (~above & ~over_face & _in_hull(xz[above], xz))
+        width = np.percentile(xz[above], 98, axis=0) - np.percentile(xz[above], 2, axis=0)
+        if width.max() < p.stack_min_width or (~above).sum() < p.face_min_px:
+            continue
+        upper = np.zeros(mask.shape, bool)
+        upper[mask] = above
+        n, comp, stats, _ = cv2.connectedComponentsWithStats(upper.astype(np.uint8), connectivity=8)
+        big = [c for c in range(1, n) if stats[c, cv2.CC_STAT_AREA] >= p.face_min_px]
+        if big:
+            return np.isin(comp, big)
+    return None
+
+
+def _in_hull(hull_xz: np.ndarray, xz: np.ndarray, cell: float = 0.005) -> np.ndarray:
+    """Which points ``xz`` lie within the convex hull of ``hull_xz`` grown by a cell, on a grid of ``cell``
+    metres."""
+    lo = np.minimum(hull_xz.min(0), xz.min(0)) - 2 * cell
+    cells = lambda v: np.floor((v - lo) / cell).astype(np.int32)  # noqa: E731
+    size = cells(np.maximum(hull_xz.max(0), xz.max(0))) + 3
+    canvas = np.zeros((size[1], size[0]), np.uint8)
+    cv2.fillConvexPoly(canvas, cv2.convexHull(cells(hull_xz)), 1)
+    canvas = cv2.dilate(canvas, np.ones((3, 3), np.uint8))
+    g = cells(xz)
+    return canvas[g[:, 1], g[:, 0]].astype(bool)
