@@ -54,6 +54,48 @@ def test_grey_objects_on_white_are_found_and_lines_are_not():
     assert all(iou(w, s.box) > 0.85 for w, s in zip(want, segs, strict=True)), [s.box for s in segs]
 
 
+def _cube(img: np.ndarray, x: int, y: int, s: int, colour: tuple[int, int, int]) -> np.ndarray:
+    """A GRE3D3-like cube drawn at (x, y): front face, lighter top, darker side, dark outlines; its mask."""
+    d, c = s // 3, np.array(colour, float)
+    front = np.array([[x, y + d], [x + s, y + d], [x + s, y + d + s], [x, y + d + s]])
+    top = np.array([[x, y + d], [x + d, y], [x + s + d, y], [x + s, y + d]])
+    side = np.array([[x + s, y + d], [x + s + d, y], [x + s + d, y + s], [x + s, y + d + s]])
+    mask = np.zeros(img.shape[:2], np.uint8)
+    for poly, shade in ((front, 1.0), (top, 1.25), (side, 0.7)):
+        cv2.fillConvexPoly(img, poly, tuple(int(v) for v in np.clip(c * shade, 0, 255)))
+        cv2.polylines(img, [poly], True, (20, 20, 20), 1)
+        cv2.fillConvexPoly(mask, poly, 1)
+    return mask.astype(bool)
+
+
+def _ball(img: np.ndarray, cx: int, cy: int, r: int, colour: tuple[int, int, int]) -> np.ndarray:
+    """A shaded ball with a dark outline; its mask."""
+    for k in range(r, 0, -1):
+        shade = 0.75 + 0.35 * (1 - k / r)
+        cv2.circle(img, (cx, cy), k, tuple(int(v) for v in np.clip(np.array(colour) * shade, 0, 255)), -1)
+    cv2.circle(img, (cx, cy), r, (20, 20, 20), 1)
+    mask = np.zeros(img.shape[:2], np.uint8)
+    cv2.circle(mask, (cx, cy), r, 1, -1)
+    return mask.astype(bool)
+
+
+@pytest.mark.parametrize("case", ["ball on a cube of its colour", "ball half behind a cube"])
+def test_hand_drawn_balls_on_and_behind_cubes_are_their_own_segments(case: str) -> None:
+    """Outlines part a ball from the cube of its colour it sits on, and a half-hidden ball's visible part from
+    the cube in front of it: two segments, IoU >= 0.8 with each visible mask."""
+    img = np.full((240, 320, 3), 150, np.uint8)
+    if case == "ball on a cube of its colour":
+        masks = [_cube(img, 120, 110, 70, (40, 170, 40)), _ball(img, 165, 95, 22, (40, 170, 40))]
+        masks[0] &= ~masks[1]
+    else:
+        masks = [_ball(img, 212, 150, 28, (40, 40, 200)), _cube(img, 110, 100, 80, (200, 60, 30))]
+        masks[0] &= ~masks[1]
+    segs = segment_rgb(img)
+    assert len(segs) == 2
+    for m in masks:
+        assert max(float((s.mask & m).sum() / (s.mask | m).sum()) for s in segs) >= 0.8
+
+
 def test_filters_drop_thin_boxes_and_specks():
     m = np.zeros((50, 200), bool)
     thin = Segment((0, 0, 110, 10), m)  # 1:11
