@@ -228,3 +228,27 @@ def test_mask_contact_terms_tell_resting_on_from_boxes_that_overlap() -> None:
 def _box(mask: np.ndarray) -> tuple[int, int, int, int]:
     ys, xs = np.nonzero(mask)
     return int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1)
+
+
+def test_occluded_copy_hides_half_of_an_object_behind_its_neighbour(shared, tmp_path):
+    """``python -m lsp_torch.synthetic.occluded``: objects slid behind a neighbour keep 30-90% of their pixels,
+    their boxes become what is visible, and the copy reads back as a corpus."""
+    from lsp_torch.data import load_corpus
+    from lsp_torch.synthetic.occluded import occluded_corpus
+
+    source = shared / "data" / "stars2"
+    counts = occluded_corpus(source, tmp_path / "occ")
+    corpus, before = load_corpus(tmp_path / "occ"), load_corpus(source)
+    assert counts["scenes"] == len(before.scenes) and counts["moved"] >= 100
+    moved = 0
+    for sid, scene in corpus.scenes.items():
+        for o, b in zip(scene.objects, before.scenes[sid].objects, strict=True):
+            share = o.extra.get("visible_share", 1.0)
+            if share < 1.0:
+                moved += 1
+                assert 0.3 <= share <= 0.9 and o.bbox[0] < b.bbox[0]  # slid left, behind its neighbour
+            else:
+                assert o.bbox == b.bbox
+    assert moved == counts["moved"]
+    image = cv2.imread(str(corpus.scenes["01f-t1n"].clean_image))
+    assert len(segment_rgb(image)) < len(corpus.scenes["01f-t1n"].objects)  # what the copy is for: see README
