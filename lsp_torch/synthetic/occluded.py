@@ -12,7 +12,6 @@ folder is for perception figures, not for training.
 
 from __future__ import annotations
 
-import argparse
 import json
 import shutil
 from pathlib import Path
@@ -23,6 +22,7 @@ import numpy as np
 from lsp_torch.io import atomic_write_json
 from lsp_torch.perception.scene import read_image
 from lsp_torch.perception.segmentation import SegmentationParams, background_mask
+from lsp_torch.synthetic.corpus_copy import copy_main
 
 __all__ = ["hide_behind", "occluded_corpus"]
 
@@ -107,12 +107,7 @@ def occluded_corpus(source: Path, out: Path) -> dict[str, int]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--corpus", required=True, type=Path, help="a corpus folder (scenes.json, stimuli_clean/, ...)")
-    ap.add_argument("--out", required=True, type=Path)
-    args = ap.parse_args()
-    counts = occluded_corpus(args.corpus, args.out)
-    print(f"{args.out}: {counts['scenes']} scenes, {counts['moved']} objects moved behind a neighbour")
+    copy_main(__doc__, occluded_corpus, lambda c: f"{c['scenes']} scenes, {c['moved']} objects slid behind another")
 
 
 if __name__ == "__main__":

@@ -11,7 +11,6 @@ the original pictures), so the folder is for perception figures, not for trainin
 
 from __future__ import annotations
 
-import argparse
 import json
 import shutil
 from pathlib import Path
@@ -21,6 +20,7 @@ import numpy as np
 
 from lsp_torch.io import atomic_write_json
 from lsp_torch.perception.scene import read_image
+from lsp_torch.synthetic.corpus_copy import copy_main
 
 __all__ = ["recolour", "same_colour_corpus", "RELATIONS"]
 
@@ -83,12 +83,7 @@ def same_colour_corpus(source: Path, out: Path) -> dict[str, int]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--corpus", required=True, type=Path, help="a corpus folder (scenes.json, stimuli_clean/, ...)")
-    ap.add_argument("--out", required=True, type=Path)
-    args = ap.parse_args()
-    counts = same_colour_corpus(args.corpus, args.out)
-    print(f"{args.out}: {counts['scenes']} scenes, {counts['recoloured']} objects recoloured")
+    copy_main(__doc__, same_colour_corpus, lambda c: f"{c['scenes']} scenes, {c['recoloured']} objects recoloured")
 
 
 if __name__ == "__main__":
