@@ -49,7 +49,9 @@ ADDED_KEYS = {"model.soft_penalty": 1.0, "data.generator.scene.same_colour_stack
               # the stack split (session 13): RGB-D runs from before it saw same-coloured stacks as one segment
               "segmentation.depth.face_bin": 0.004, "segmentation.depth.face_min_px": 100,
               "segmentation.depth.face_peak": 4.0, "segmentation.depth.stack_inside": 0.5,
-              "segmentation.depth.stack_min_width": 0.035, "segmentation.depth.face_degrees": 25.0}
+              "segmentation.depth.stack_min_width": 0.035, "segmentation.depth.face_degrees": 25.0,
+              # flat grey faces (session 14): runs from before it grew grey regions without telling faces apart
+              "segmentation.params.flat_step": 0.0, "segmentation.params.face_smooth": 0.25}
 #: Files of a fold that ``trainer.overwrite=true`` removes.
 FOLD_FILES = ("model.pt", "checkpoint.pt", FINGERPRINT_FILE, "lexicon.json", "config.yaml")
 

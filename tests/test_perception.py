@@ -5,7 +5,7 @@ import pytest
 from lsp_torch.perception.boxes import box_containing, iou, match_boxes
 from lsp_torch.perception.features import CAT_BLOCKS, REL3D_NAMES, REL_NAMES, scene_features
 from lsp_torch.perception.scene import Perceiver
-from lsp_torch.perception.segmentation import Segment, filter_boxes, segment_rgb
+from lsp_torch.perception.segmentation import Segment, SegmentationParams, filter_boxes, segment_rgb
 
 
 @pytest.mark.parametrize("scene_id", ["14", "9", "2"])  # same-coloured cubes touching; a stack; an occluded cube
@@ -79,17 +79,48 @@ def _ball(img: np.ndarray, cx: int, cy: int, r: int, colour: tuple[int, int, int
     return mask.astype(bool)
 
 
-@pytest.mark.parametrize("case", ["ball on a cube of its colour", "ball half behind a cube"])
+def _grey_cube(img: np.ndarray, x: int, y: int, s: int) -> np.ndarray:
+    """A Stars2-like grey cube: three flat faces of different greys, no outlines; its mask."""
+    d = s // 3
+    front = np.array([[x, y + d], [x + s, y + d], [x + s, y + d + s], [x, y + d + s]])
+    top = np.array([[x, y + d], [x + d, y], [x + s + d, y], [x + s, y + d]])
+    side = np.array([[x + s, y + d], [x + s + d, y], [x + s + d, y + s], [x + s, y + d + s]])
+    mask = np.zeros(img.shape[:2], np.uint8)
+    for poly, g in ((front, 190), (top, 215), (side, 140)):
+        cv2.fillConvexPoly(img, poly, (g, g, g), lineType=cv2.LINE_AA)
+        cv2.fillConvexPoly(mask, poly, 1)
+    return mask.astype(bool)
+
+
+def _grey_ball(img: np.ndarray, cx: int, cy: int, r: int) -> np.ndarray:
+    """A Stars2-like grey ball: smooth diffuse shading lit from the top left (greys 90-240, so along part of
+    its rim it matches a cube face's grey), no outline; its mask."""
+    yy, xx = np.mgrid[: img.shape[0], : img.shape[1]]
+    dx, dy = (xx - cx) / r, (yy - cy) / r
+    inside = dx**2 + dy**2 <= 1
+    light = np.array([-0.5, -0.5, 0.7]) / np.linalg.norm([-0.5, -0.5, 0.7])
+    cos = dx * light[0] + dy * light[1] + np.sqrt(np.clip(1 - dx**2 - dy**2, 0, 1)) * light[2]
+    img[inside] = (90 + 150 * (0.5 + 0.5 * cos[inside]))[:, None].astype(np.uint8)
+    return inside
+
+
+CASES = ["ball on a cube of its colour", "ball half behind a cube", "grey ball half behind a grey cube on white"]
+
+
+@pytest.mark.parametrize("case", CASES)
 def test_hand_drawn_balls_on_and_behind_cubes_are_their_own_segments(case: str) -> None:
     """Outlines part a ball from the cube of its colour it sits on, and a half-hidden ball's visible part from
-    the cube in front of it: two segments, IoU >= 0.8 with each visible mask."""
+    the cube in front of it; without outlines (Stars2's style) the cube's flat faces part it from the ball's
+    shading: two segments, IoU >= 0.8 with each visible mask."""
     img = np.full((240, 320, 3), 150, np.uint8)
-    if case == "ball on a cube of its colour":
+    if case == CASES[0]:
         masks = [_cube(img, 120, 110, 70, (40, 170, 40)), _ball(img, 165, 95, 22, (40, 170, 40))]
-        masks[0] &= ~masks[1]
-    else:
+    elif case == CASES[1]:
         masks = [_ball(img, 212, 150, 28, (40, 40, 200)), _cube(img, 110, 100, 80, (200, 60, 30))]
-        masks[0] &= ~masks[1]
+    else:
+        img[:] = 255
+        masks = [_grey_ball(img, 205, 150, 30), _grey_cube(img, 110, 100, 80)]
+    masks[0] &= ~masks[1]
     segs = segment_rgb(img)
     assert len(segs) == 2
     for m in masks:
@@ -250,5 +281,14 @@ def test_occluded_copy_hides_half_of_an_object_behind_its_neighbour(shared, tmp_
             else:
                 assert o.bbox == b.bbox
     assert moved == counts["moved"]
-    image = cv2.imread(str(corpus.scenes["01f-t1n"].clean_image))
-    assert len(segment_rgb(image)) < len(corpus.scenes["01f-t1n"].objects)  # what the copy is for: see README
+    # What the copy is for (README): without flat faces, region growing joins the hidden balls of this
+    # picture to the cubes in front of them; with them, at least three of its four hidden balls are found.
+    scene = corpus.scenes["01f-t1n"]
+    image = cv2.imread(str(scene.clean_image))
+    hidden = [i for i, o in enumerate(scene.objects) if o.type == "ball" and o.extra.get("visible_share", 1.0) < 1.0]
+    found = {}
+    for flat_step in (0.0, 1.0):
+        segs = segment_rgb(image, SegmentationParams(flat_step=flat_step))
+        matched = match_boxes([o.bbox for o in scene.objects], [s.box for s in segs], 0.5)
+        found[flat_step] = sum(i in matched for i in hidden)
+    assert len(hidden) == 4 and found[0.0] == 0 and found[1.0] >= 3, found

@@ -3,7 +3,9 @@
 Foreground is every pixel that is saturated, or that lies outside the picture's background: the large smooth
 regions along the picture's edge (a floor and walls, a white page) and thin regions lying mostly on the edge (a
 frame). Grey objects on white are found that way; lines and slivers of walls that the background's region
-growing left out are removed by a morphological opening of that grey foreground. Region growing then joins
+growing left out are removed by a morphological opening of that grey foreground. Its flat faces (a cube's, drawn
+without outlines) are set apart from its shaded regions (balls, cones), so that a ball half behind a cube whose
+grey it matches along the seam is not grown into the cube; faces merge only with faces. Region growing then joins
 neighbouring foreground pixels of similar Lab colour, which splits the renders into faces (a cube shows up to
 three, each shaded differently and bounded by black outlines). Adjacent regions of the same hue, or both grey,
 are then merged greedily, most convex union first: a face group is accepted as one object while
@@ -46,6 +48,8 @@ class SegmentationParams:
     edge_share: float = 0.01  # min share of the edge band a background region covers
     grey_chroma: float = 8.0  # Lab chroma below which a region is grey (merges only with grey regions)
     grey_opening: int = 5  # px; opening of the grey foreground, which removes lines and wall slivers
+    flat_step: float = 1.0  # Lab; grey pixels this close to all four neighbours form flat faces (0: off)
+    face_smooth: float = 0.25  # max share of a flat face's foreground rim that fades smoothly into shading
 
 
 @dataclass(frozen=True)
@@ -99,8 +103,9 @@ def background_mask(lab: np.ndarray, p: SegmentationParams) -> np.ndarray:
     return np.isin(labels, keep)
 
 
-def _regions(image_bgr: np.ndarray, p: SegmentationParams) -> tuple[np.ndarray, np.ndarray]:
-    """Label map of colour-grown regions over foreground pixels (-1 elsewhere), and the Lab image."""
+def _regions(image_bgr: np.ndarray, p: SegmentationParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Label map of colour-grown regions over foreground pixels (-1 elsewhere), the Lab image, and the flat
+    faces' pixels."""
     f = image_bgr.astype(np.float32) / 255.0
     mx, mn = f.max(axis=2), f.min(axis=2)
     sat = (mx - mn) / np.maximum(mx, 1e-6)
@@ -113,8 +118,52 @@ def _regions(image_bgr: np.ndarray, p: SegmentationParams) -> tuple[np.ndarray, 
         near = cv2.dilate(fg.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * p.gap + 1,) * 2))
         kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (p.grey_opening, p.grey_opening))
         grey = (~background & bright & ~near.astype(bool)).astype(np.uint8)
-        fg |= cv2.morphologyEx(grey, cv2.MORPH_OPEN, kernel).astype(bool)
-    return _grow(lab, fg, p.color_step), lab
+        grey = cv2.morphologyEx(grey, cv2.MORPH_OPEN, kernel).astype(bool)
+        if p.flat_step > 0:
+            faces = _flat_faces(lab, grey, kernel, p)
+            flat = faces >= 0
+            rest = cv2.morphologyEx((grey & ~flat).astype(np.uint8), cv2.MORPH_OPEN, kernel).astype(bool)
+            labels = _grow(lab, (fg | rest) & ~flat, p.color_step)
+            # The lines between a cube's faces (left out of both) go to the faces beside them.
+            lines = grey & ~flat & ~rest
+            near = cv2.dilate((faces + 1).astype(np.float32), np.ones((3, 3), np.uint8), iterations=2)
+            near = near.astype(np.int32) - 1
+            faces = np.where(lines & (near >= 0) & (labels < 0), near, faces)
+            flat = faces >= 0
+            faces[flat] += labels.max() + 1
+            return np.where(flat, faces, labels), lab, flat
+        fg |= grey
+    return _grow(lab, fg, p.color_step), lab, np.zeros(fg.shape, dtype=bool)
+
+
+def _flat_faces(lab: np.ndarray, grey: np.ndarray, kernel: np.ndarray, p: SegmentationParams) -> np.ndarray:
+    """Label map (-1 elsewhere) of the grey foreground's flat faces: connected pixels each within ``flat_step``
+    of its four neighbours, ``min_region`` pixels or more, whose rim inside the grey foreground is not mostly a
+    smooth continuation into shaded pixels (a cube's faces meet outlines or other faces there; the flat bands of
+    a cone's highlight or a ball's shading fade into the rest of the cone or ball)."""
+    h, w = grey.shape
+    pad = np.pad(lab, ((1, 1), (1, 1), (0, 0)), mode="edge")
+    step = np.zeros(grey.shape, np.float32)
+    for dy, dx in ((0, 1), (2, 1), (1, 0), (1, 2)):
+        step = np.maximum(step, np.linalg.norm(pad[dy : dy + h, dx : dx + w] - lab, axis=2))
+    flat = grey & (step < p.flat_step)
+    shaded = cv2.morphologyEx((grey & ~flat).astype(np.uint8), cv2.MORPH_OPEN, kernel).astype(bool)
+    n, comp, stats, _ = cv2.connectedComponentsWithStats(flat.astype(np.uint8), connectivity=4)
+    faces = np.full(grey.shape, -1, np.int32)
+    ring_kernel = np.ones((3, 3), np.uint8)
+    for k in np.flatnonzero(stats[:, cv2.CC_STAT_AREA] >= p.min_region):
+        if k == 0:
+            continue
+        x, y, bw, bh = stats[k, :4]
+        y0, y1, x0, x1 = max(y - 2, 0), min(y + bh + 2, h), max(x - 2, 0), min(x + bw + 2, w)
+        m = comp[y0:y1, x0:x1] == k
+        ring = cv2.dilate(m.astype(np.uint8), ring_kernel).astype(bool) & ~m
+        colour = lab[y0:y1, x0:x1][m].mean(axis=0)
+        close = np.linalg.norm(lab[y0:y1, x0:x1] - colour, axis=2) < p.color_step
+        smooth = ring & shaded[y0:y1, x0:x1] & close
+        if smooth.sum() < p.face_smooth * (ring & grey[y0:y1, x0:x1]).sum():
+            faces[y0:y1, x0:x1][m] = k
+    return faces
 
 
 def _hue_angle(u: np.ndarray, v: np.ndarray, grey: float) -> float:
@@ -149,13 +198,14 @@ def filter_boxes(segments: list[Segment], min_area: int, max_aspect: float) -> l
 def segment_rgb(image_bgr: np.ndarray, params: SegmentationParams | None = None) -> list[Segment]:
     """Segment an 8-bit BGR image into objects; segments come ordered left to right by box centre."""
     p = params or SegmentationParams()
-    labels, lab = _regions(image_bgr, p)
+    labels, lab, flat = _regions(image_bgr, p)
     ids, counts = np.unique(labels[labels >= 0], return_counts=True)
     masks = {int(i): labels == i for i in ids[counts >= p.min_region]}
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * p.gap + 1, 2 * p.gap + 1))
     foreground = cv2.morphologyEx((labels >= 0).astype(np.uint8), cv2.MORPH_CLOSE, kernel).astype(bool)
     grown = {i: cv2.dilate(m.astype(np.uint8), kernel).astype(bool) for i, m in masks.items()}
     chroma = {i: lab[m][:, 1:].mean(axis=0) - 128.0 for i, m in masks.items()}
+    is_flat = {i: bool(flat[m].any()) for i, m in masks.items()}
     cover_cache: dict[tuple[int, int], float] = {}
     while True:
         best: tuple[float, int, int] | None = None
@@ -163,6 +213,8 @@ def segment_rgb(image_bgr: np.ndarray, params: SegmentationParams | None = None)
         for n, a in enumerate(keys):
             for b in keys[n + 1 :]:
                 if not (grown[a] & masks[b]).any() or _hue_angle(chroma[a], chroma[b], p.grey_chroma) > p.hue_degrees:
+                    continue
+                if is_flat[a] != is_flat[b]:
                     continue
                 if (a, b) not in cover_cache:
                     cover_cache[(a, b)] = _hull_cover(masks[a] | masks[b], foreground)
