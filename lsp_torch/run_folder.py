@@ -51,7 +51,8 @@ ADDED_KEYS = {"model.soft_penalty": 1.0, "data.generator.scene.same_colour_stack
               "segmentation.depth.face_peak": 4.0, "segmentation.depth.stack_inside": 0.5,
               "segmentation.depth.stack_min_width": 0.035, "segmentation.depth.face_degrees": 25.0,
               # flat grey faces (session 14): runs from before it grew grey regions without telling faces apart
-              "segmentation.params.flat_step": 0.0, "segmentation.params.face_smooth": 0.25}
+              "segmentation.params.flat_step": 0.0, "segmentation.params.face_smooth": 0.25,
+              "segmentation.params.band_width": 3.3}
 #: Files of a fold that ``trainer.overwrite=true`` removes.
 FOLD_FILES = ("model.pt", "checkpoint.pt", FINGERPRINT_FILE, "lexicon.json", "config.yaml")
 

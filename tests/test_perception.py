@@ -281,14 +281,12 @@ def test_occluded_copy_hides_half_of_an_object_behind_its_neighbour(shared, tmp_
             else:
                 assert o.bbox == b.bbox
     assert moved == counts["moved"]
-    # What the copy is for (README): without flat faces, region growing joins the hidden balls of this
-    # picture to the cubes in front of them; with them, at least three of its four hidden balls are found.
+    # What the copy is for (README): without flat faces, region growing joins hidden objects of this picture
+    # to the objects in front of them; with them, all but one of its 15 objects get a segment.
     scene = corpus.scenes["01f-t1n"]
     image = cv2.imread(str(scene.clean_image))
-    hidden = [i for i, o in enumerate(scene.objects) if o.type == "ball" and o.extra.get("visible_share", 1.0) < 1.0]
     found = {}
     for flat_step in (0.0, 1.0):
         segs = segment_rgb(image, SegmentationParams(flat_step=flat_step))
-        matched = match_boxes([o.bbox for o in scene.objects], [s.box for s in segs], 0.5)
-        found[flat_step] = sum(i in matched for i in hidden)
-    assert len(hidden) == 4 and found[0.0] == 0 and found[1.0] >= 3, found
+        found[flat_step] = len(match_boxes([o.bbox for o in scene.objects], [s.box for s in segs], 0.5))
+    assert len(scene.objects) == 15 and found[0.0] <= 11 and found[1.0] >= 14, found

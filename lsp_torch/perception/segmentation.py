@@ -50,6 +50,7 @@ class SegmentationParams:
     grey_opening: int = 5  # px; opening of the grey foreground, which removes lines and wall slivers
     flat_step: float = 1.0  # Lab; grey pixels this close to all four neighbours form flat faces (0: off)
     face_smooth: float = 0.25  # max share of a flat face's foreground rim that fades smoothly into shading
+    band_width: float = 3.3  # px; flat regions no pixel of which lies this far inside may be shading bands
 
 
 @dataclass(frozen=True)
@@ -138,9 +139,10 @@ def _regions(image_bgr: np.ndarray, p: SegmentationParams) -> tuple[np.ndarray, 
 
 def _flat_faces(lab: np.ndarray, grey: np.ndarray, kernel: np.ndarray, p: SegmentationParams) -> np.ndarray:
     """Label map (-1 elsewhere) of the grey foreground's flat faces: connected pixels each within ``flat_step``
-    of its four neighbours, ``min_region`` pixels or more, whose rim inside the grey foreground is not mostly a
-    smooth continuation into shaded pixels (a cube's faces meet outlines or other faces there; the flat bands of
-    a cone's highlight or a ball's shading fade into the rest of the cone or ball)."""
+    of its four neighbours, ``min_region`` pixels or more, and not a shading band: a thin flat region whose rim
+    inside the grey foreground is mostly a smooth continuation into shaded pixels (the flat bands of a cone's
+    highlight or a ball's shading fade into the rest of the cone or ball; a cube's faces meet outlines or other
+    faces, and are wider, since a face partly hidden by a ball of its grey fades into the ball too)."""
     h, w = grey.shape
     pad = np.pad(lab, ((1, 1), (1, 1), (0, 0)), mode="edge")
     step = np.zeros(grey.shape, np.float32)
@@ -161,7 +163,8 @@ def _flat_faces(lab: np.ndarray, grey: np.ndarray, kernel: np.ndarray, p: Segmen
         colour = lab[y0:y1, x0:x1][m].mean(axis=0)
         close = np.linalg.norm(lab[y0:y1, x0:x1] - colour, axis=2) < p.color_step
         smooth = ring & shaded[y0:y1, x0:x1] & close
-        if smooth.sum() < p.face_smooth * (ring & grey[y0:y1, x0:x1]).sum():
+        thin = cv2.distanceTransform(m.astype(np.uint8), cv2.DIST_L2, 3).max() < p.band_width
+        if not thin or smooth.sum() < p.face_smooth * (ring & grey[y0:y1, x0:x1]).sum():
             faces[y0:y1, x0:x1][m] = k
     return faces
 
@@ -195,6 +198,24 @@ def filter_boxes(segments: list[Segment], min_area: int, max_aspect: float) -> l
     return kept
 
 
+def _adjacent(masks: dict[int, np.ndarray], kernel: np.ndarray) -> dict[int, set[int]]:
+    """Regions within the kernel's reach of one another (the outline gap bridged); a symmetric relation."""
+    grown = {i: cv2.dilate(m.astype(np.uint8), kernel) for i, m in masks.items()}
+    boxes = {i: cv2.boundingRect(g) for i, g in grown.items()}
+    out: dict[int, set[int]] = {i: set() for i in masks}
+    keys = sorted(masks)
+    for n, a in enumerate(keys):
+        ax, ay, aw, ah = boxes[a]
+        for b in keys[n + 1 :]:
+            bx, by, bw, bh = boxes[b]
+            if bx >= ax + aw or ax >= bx + bw or by >= ay + ah or ay >= by + bh:
+                continue
+            if (grown[a].astype(bool) & masks[b]).any():
+                out[a].add(b)
+                out[b].add(a)
+    return out
+
+
 def segment_rgb(image_bgr: np.ndarray, params: SegmentationParams | None = None) -> list[Segment]:
     """Segment an 8-bit BGR image into objects; segments come ordered left to right by box centre."""
     p = params or SegmentationParams()
@@ -203,18 +224,15 @@ def segment_rgb(image_bgr: np.ndarray, params: SegmentationParams | None = None)
     masks = {int(i): labels == i for i in ids[counts >= p.min_region]}
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * p.gap + 1, 2 * p.gap + 1))
     foreground = cv2.morphologyEx((labels >= 0).astype(np.uint8), cv2.MORPH_CLOSE, kernel).astype(bool)
-    grown = {i: cv2.dilate(m.astype(np.uint8), kernel).astype(bool) for i, m in masks.items()}
     chroma = {i: lab[m][:, 1:].mean(axis=0) - 128.0 for i, m in masks.items()}
     is_flat = {i: bool(flat[m].any()) for i, m in masks.items()}
+    neighbours = _adjacent(masks, kernel)
     cover_cache: dict[tuple[int, int], float] = {}
     while True:
         best: tuple[float, int, int] | None = None
-        keys = sorted(masks)
-        for n, a in enumerate(keys):
-            for b in keys[n + 1 :]:
-                if not (grown[a] & masks[b]).any() or _hue_angle(chroma[a], chroma[b], p.grey_chroma) > p.hue_degrees:
-                    continue
-                if is_flat[a] != is_flat[b]:
+        for a in sorted(masks):
+            for b in sorted(n for n in neighbours[a] if n > a):
+                if is_flat[a] != is_flat[b] or _hue_angle(chroma[a], chroma[b], p.grey_chroma) > p.hue_degrees:
                     continue
                 if (a, b) not in cover_cache:
                     cover_cache[(a, b)] = _hull_cover(masks[a] | masks[b], foreground)
@@ -225,7 +243,12 @@ def segment_rgb(image_bgr: np.ndarray, params: SegmentationParams | None = None)
             break
         _, a, b = best
         masks[a] = masks[a] | masks.pop(b)
-        grown[a] = grown[a] | grown.pop(b)
+        for n in neighbours.pop(b):
+            neighbours[n].discard(b)
+            if n != a:
+                neighbours[n].add(a)
+                neighbours[a].add(n)
+        neighbours[a].discard(a)
         chroma[a] = lab[masks[a]][:, 1:].mean(axis=0) - 128.0
         cover_cache = {k: v for k, v in cover_cache.items() if a not in k and b not in k}
     # Give each object back its black outline: dark pixels within the gap of its faces.

@@ -7,7 +7,8 @@ may come out as one segment.
 ``python evaluate.py task=perception data=stars2 data.root=.cache/stars2_occluded``. The pictures (both folders
 get the composited clean picture: the arrow is not redrawn) and ``scenes.json`` (boxes of the visible parts,
 ``visible_share``, the arrow tip moved with its object) change; the descriptions are copied as they are, so the
-folder is for perception figures, not for training.
+folder is for perception figures, not for training. The front object's anti-aliased rim is blended with the
+object behind it rather than with the page (a light seam would be an outline no renderer draws).
 """
 
 from __future__ import annotations
@@ -61,6 +62,23 @@ def hide_behind(image: np.ndarray, pixels: np.ndarray, front: np.ndarray, dx: in
         src[:, dx:] = image[:, : image.shape[1] - dx]
     visible = moved & ~front
     out[visible] = src[visible]
+    # The front object's anti-aliased rim was blended with the page: blend it with the object behind instead,
+    # or a light seam would outline the front object where a renderer draws none.
+    rim = front & moved
+    if rim.any():
+        interior = cv2.erode(front.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+        if interior.any():
+            _, nearest = cv2.distanceTransformWithLabels((~interior).astype(np.uint8), cv2.DIST_L2, 3,
+                                                         labelType=cv2.DIST_LABEL_PIXEL)  # fmt: skip
+            ys, xs = np.nonzero(interior)
+            colour = np.zeros(image.shape, np.float32)
+            colour[~interior] = image[ys, xs][nearest[~interior] - 1]
+            colour[interior] = image[interior]
+            f, w = image.astype(np.float32), page.astype(np.float32)
+            gap = (w - colour).sum(axis=2)  # how far the front object's own colour lies from the page's
+            alpha = np.clip(np.where(gap > 30, (w - f).sum(axis=2) / np.maximum(gap, 1e-6), 1.0), 0.0, 1.0)
+            blended = f + (1 - alpha)[..., None] * (src.astype(np.float32) - w)
+            out[rim] = np.clip(blended[rim], 0, 255).astype(image.dtype)
     return out, visible
 
 
