@@ -52,7 +52,9 @@ ADDED_KEYS = {"model.soft_penalty": 1.0, "data.generator.scene.same_colour_stack
               "segmentation.depth.stack_min_width": 0.035, "segmentation.depth.face_degrees": 25.0,
               # flat grey faces (session 14): runs from before it grew grey regions without telling faces apart
               "segmentation.params.flat_step": 0.0, "segmentation.params.face_smooth": 0.25,
-              "segmentation.params.band_width": 3.3}
+              "segmentation.params.band_width": 3.3, "segmentation.params.canny_low": 50,
+              "segmentation.params.canny_high": 0, "segmentation.params.edge_inset": 5,
+              "segmentation.params.edge_noise": 1.0, "segmentation.params.seam_step": 0.0}
 #: Files of a fold that ``trainer.overwrite=true`` removes.
 FOLD_FILES = ("model.pt", "checkpoint.pt", FINGERPRINT_FILE, "lexicon.json", "config.yaml")
 

@@ -281,12 +281,20 @@ def test_occluded_copy_hides_half_of_an_object_behind_its_neighbour(shared, tmp_
             else:
                 assert o.bbox == b.bbox
     assert moved == counts["moved"]
-    # What the copy is for (README): without flat faces, region growing joins hidden objects of this picture
-    # to the objects in front of them; with them, all but one of its 15 objects get a segment.
-    scene = corpus.scenes["01f-t1n"]
+    # What the copy is for (README): in this picture a ball stands behind a cube, cones and balls behind cones
+    # and balls. All 15 objects get a segment only with flat faces, edges inside the shaded grey foreground and
+    # the seam rule together; without any one of them some hidden objects join the ones in front.
+    scene = corpus.scenes["02f-t1n"]
     image = cv2.imread(str(scene.clean_image))
     found = {}
-    for flat_step in (0.0, 1.0):
-        segs = segment_rgb(image, SegmentationParams(flat_step=flat_step))
-        found[flat_step] = len(match_boxes([o.bbox for o in scene.objects], [s.box for s in segs], 0.5))
-    assert len(scene.objects) == 15 and found[0.0] <= 11 and found[1.0] >= 14, found
+    for name, change in {"all": {}, "no flat faces": {"flat_step": 0.0}, "no edges": {"canny_high": 0},
+                         "no seams": {"seam_step": 0.0}}.items():  # fmt: skip
+        segs = segment_rgb(image, SegmentationParams(**change))
+        found[name] = len(match_boxes([o.bbox for o in scene.objects], [s.box for s in segs], 0.5))
+    assert found["all"] == len(scene.objects) == 15, found
+    assert max(found["no flat faces"], found["no edges"], found["no seams"]) < 15, found
+    # On a noisy picture (a photo, a noisy render) fixed Canny thresholds would find texture: no edges there.
+    noisy = np.clip(image + np.random.default_rng(0).normal(0, 3, image.shape), 0, 255).astype(np.uint8)
+    boxes = [s.box for s in segment_rgb(noisy)]
+    assert boxes == [s.box for s in segment_rgb(noisy, SegmentationParams(canny_high=0))]
+    assert boxes != [s.box for s in segment_rgb(noisy, SegmentationParams(edge_noise=1e9))]

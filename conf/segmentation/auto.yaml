@@ -30,6 +30,17 @@ params:
   flat_step: 1.0         # Lab; a pixel within this of its four neighbours is flat (PNG faces: std 0.0-0.4)
   face_smooth: 0.25      # a thin flat region whose foreground rim fades into shading more than this is a band
   band_width: 3.3        # px; a flat region reaching this far inside is a face whatever its rim
+  # Shaded grey objects behind shaded ones (a ball behind a cone): Canny edges inside the grey foreground bar
+  # region growing, and shaded regions whose lightness steps at their seam do not merge (a cone split at its
+  # highlight steps ~0 there). Chosen looking at the occluded copy (synthetic): seam_step 3-25 give the same
+  # segments. Only on noise-free pictures (Stars2's PNGs step 0.0 between background pixels, GRE3D3's JPEGs
+  # 0.5-0.6, the synthetic renders 2.2): with noise, fixed Canny thresholds find texture inside objects
+  # (synthetic_rgb_grey precision 0.81 -> 0.68 when forced on)
+  canny_low: 50
+  canny_high: 150        # 0: no edges
+  edge_inset: 5          # px; edges this close to the foreground's border are silhouettes, not seams
+  edge_noise: 1.0        # Lab; mean step between neighbouring background pixels below which edges are used
+  seam_step: 8.0         # Lab; median lightness step across the seam above which shaded regions stay apart
 # RGB-D scenes (a depth/ image and a camera): region growing over depth neighbours (section VI-A)
 depth:
   plane_tolerance: 0.008

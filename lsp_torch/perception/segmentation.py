@@ -51,6 +51,11 @@ class SegmentationParams:
     flat_step: float = 1.0  # Lab; grey pixels this close to all four neighbours form flat faces (0: off)
     face_smooth: float = 0.25  # max share of a flat face's foreground rim that fades smoothly into shading
     band_width: float = 3.3  # px; flat regions no pixel of which lies this far inside may be shading bands
+    canny_low: int = 50  # Canny thresholds of the edges that bar region growing inside shaded grey foreground
+    canny_high: int = 150  # (0: no edges)
+    edge_inset: int = 5  # px; edges this close to the foreground's border are silhouettes, not seams
+    edge_noise: float = 1.0  # Lab; edges only on pictures whose background steps less than this on average
+    seam_step: float = 8.0  # Lab; shaded grey regions whose shading steps more than this at their seam stay apart
 
 
 @dataclass(frozen=True)
@@ -104,9 +109,9 @@ def background_mask(lab: np.ndarray, p: SegmentationParams) -> np.ndarray:
     return np.isin(labels, keep)
 
 
-def _regions(image_bgr: np.ndarray, p: SegmentationParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Label map of colour-grown regions over foreground pixels (-1 elsewhere), the Lab image, and the flat
-    faces' pixels."""
+def _regions(image_bgr: np.ndarray, p: SegmentationParams) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """Label map of colour-grown regions over foreground pixels (-1 elsewhere), the Lab image, the flat faces'
+    pixels, and whether edges split the shaded grey foreground (then seams keep its regions apart)."""
     f = image_bgr.astype(np.float32) / 255.0
     mx, mn = f.max(axis=2), f.min(axis=2)
     sat = (mx - mn) / np.maximum(mx, 1e-6)
@@ -121,20 +126,54 @@ def _regions(image_bgr: np.ndarray, p: SegmentationParams) -> tuple[np.ndarray, 
         grey = (~background & bright & ~near.astype(bool)).astype(np.uint8)
         grey = cv2.morphologyEx(grey, cv2.MORPH_OPEN, kernel).astype(bool)
         if p.flat_step > 0:
-            faces = _flat_faces(lab, grey, kernel, p)
-            flat = faces >= 0
-            rest = cv2.morphologyEx((grey & ~flat).astype(np.uint8), cv2.MORPH_OPEN, kernel).astype(bool)
-            labels = _grow(lab, (fg | rest) & ~flat, p.color_step)
-            # The lines between a cube's faces (left out of both) go to the faces beside them.
-            lines = grey & ~flat & ~rest
-            near = cv2.dilate((faces + 1).astype(np.float32), np.ones((3, 3), np.uint8), iterations=2)
-            near = near.astype(np.int32) - 1
-            faces = np.where(lines & (near >= 0) & (labels < 0), near, faces)
-            flat = faces >= 0
-            faces[flat] += labels.max() + 1
-            return np.where(flat, faces, labels), lab, flat
+            return _split_grey(image_bgr, lab, fg, grey, background, kernel, p)
         fg |= grey
-    return _grow(lab, fg, p.color_step), lab, np.zeros(fg.shape, dtype=bool)
+    return _grow(lab, fg, p.color_step), lab, np.zeros(fg.shape, dtype=bool), False
+
+
+def _split_grey(image_bgr: np.ndarray, lab: np.ndarray, fg: np.ndarray, grey: np.ndarray, background: np.ndarray,
+                kernel: np.ndarray, p: SegmentationParams
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:  # fmt: skip
+    """``_regions`` where grey objects may stand behind one another without outlines: flat faces grow apart from
+    shaded regions, and on noise-free pictures edges inside the shaded grey foreground bar region growing."""
+    faces = _flat_faces(lab, grey, kernel, p)
+    flat = faces >= 0
+    rest = cv2.morphologyEx((grey & ~flat).astype(np.uint8), cv2.MORPH_OPEN, kernel).astype(bool)
+    seams = _noise_free(lab, background, p)
+    barrier = _shading_edges(image_bgr, fg | grey, p) & rest if seams else np.zeros(rest.shape, dtype=bool)
+    labels = _grow(lab, (fg | (rest & ~barrier)) & ~flat, p.color_step)
+    if barrier.any():
+        # Edge pixels and the specks between edges go to the regions beside them (within the outline gap).
+        ids, counts = np.unique(labels[labels >= 0], return_counts=True)
+        labels[rest & np.isin(labels, ids[counts < p.min_region])] = -1
+        for _ in range(p.gap):
+            near = cv2.dilate((labels + 1).astype(np.float32), np.ones((3, 3), np.uint8)).astype(np.int32) - 1
+            labels = np.where(rest & (labels < 0) & (near >= 0), near, labels)
+    # The lines between a cube's faces (left out of both) go to the faces beside them.
+    lines = grey & ~flat & ~rest
+    near = cv2.dilate((faces + 1).astype(np.float32), np.ones((3, 3), np.uint8), iterations=2)
+    near = near.astype(np.int32) - 1
+    faces = np.where(lines & (near >= 0) & (labels < 0), near, faces)
+    flat = faces >= 0
+    faces[flat] += labels.max() + 1
+    return np.where(flat, faces, labels), lab, flat, seams
+
+
+def _noise_free(lab: np.ndarray, background: np.ndarray, p: SegmentationParams) -> bool:
+    """Whether neighbouring background pixels step less than ``edge_noise`` Lab on average (a rendering, not a
+    photo): on noisy pictures fixed Canny thresholds find texture and noise inside objects. False when
+    ``canny_high`` is 0."""
+    both = background[:, :-1] & background[:, 1:]
+    if p.canny_high <= 0 or not both.any():
+        return False
+    return float(np.abs(lab[:, :-1, 0] - lab[:, 1:, 0])[both].mean()) < p.edge_noise
+
+
+def _shading_edges(image_bgr: np.ndarray, foreground: np.ndarray, p: SegmentationParams) -> np.ndarray:
+    """Canny edges lying ``edge_inset`` px inside the foreground: seams between objects, not silhouettes."""
+    edges = cv2.Canny(cv2.cvtColor(image_bgr, cv2.COLOR_BGR2GRAY), p.canny_low, p.canny_high).astype(bool)
+    inset = np.ones((p.edge_inset, p.edge_inset), np.uint8)
+    return edges & cv2.erode(foreground.astype(np.uint8), inset).astype(bool)
 
 
 def _flat_faces(lab: np.ndarray, grey: np.ndarray, kernel: np.ndarray, p: SegmentationParams) -> np.ndarray:
@@ -198,6 +237,23 @@ def filter_boxes(segments: list[Segment], min_area: int, max_aspect: float) -> l
     return kept
 
 
+def _seam_step(a: np.ndarray, b: np.ndarray, lab: np.ndarray, reach: int = 3) -> float:
+    """Median lightness step from ``b``'s pixels near ``a`` to the nearest pixel of ``a``: about 0 where an edge
+    split one shaded object (a cone's highlight), the step between two objects' shading at a seam."""
+    ys, xs = np.nonzero(a)
+    y0, y1 = max(ys.min() - reach, 0), ys.max() + reach + 1
+    x0, x1 = max(xs.min() - reach, 0), xs.max() + reach + 1
+    sa, sb = a[y0:y1, x0:x1], b[y0:y1, x0:x1]
+    dist, nearest = cv2.distanceTransformWithLabels((~sa).astype(np.uint8), cv2.DIST_L2, 3,
+                                                    labelType=cv2.DIST_LABEL_PIXEL)
+    near_b = sb & (dist <= reach)
+    if not near_b.any():
+        return 0.0
+    ay, ax = np.nonzero(sa)
+    L = lab[y0:y1, x0:x1, 0]
+    return float(np.median(np.abs(L[near_b] - L[ay, ax][nearest[near_b] - 1])))
+
+
 def _adjacent(masks: dict[int, np.ndarray], kernel: np.ndarray) -> dict[int, set[int]]:
     """Regions within the kernel's reach of one another (the outline gap bridged); a symmetric relation."""
     grown = {i: cv2.dilate(m.astype(np.uint8), kernel) for i, m in masks.items()}
@@ -219,7 +275,7 @@ def _adjacent(masks: dict[int, np.ndarray], kernel: np.ndarray) -> dict[int, set
 def segment_rgb(image_bgr: np.ndarray, params: SegmentationParams | None = None) -> list[Segment]:
     """Segment an 8-bit BGR image into objects; segments come ordered left to right by box centre."""
     p = params or SegmentationParams()
-    labels, lab, flat = _regions(image_bgr, p)
+    labels, lab, flat, seams = _regions(image_bgr, p)
     ids, counts = np.unique(labels[labels >= 0], return_counts=True)
     masks = {int(i): labels == i for i in ids[counts >= p.min_region]}
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * p.gap + 1, 2 * p.gap + 1))
@@ -228,12 +284,22 @@ def segment_rgb(image_bgr: np.ndarray, params: SegmentationParams | None = None)
     is_flat = {i: bool(flat[m].any()) for i, m in masks.items()}
     neighbours = _adjacent(masks, kernel)
     cover_cache: dict[tuple[int, int], float] = {}
+    seam_cache: dict[tuple[int, int], float] = {}
+
+    def shaded_grey(i: int) -> bool:  # grey and not a flat face: a ball or a cone on a grey page
+        return seams and p.seam_step > 0 and not is_flat[i] and float(np.linalg.norm(chroma[i])) < p.grey_chroma
+
     while True:
         best: tuple[float, int, int] | None = None
         for a in sorted(masks):
             for b in sorted(n for n in neighbours[a] if n > a):
                 if is_flat[a] != is_flat[b] or _hue_angle(chroma[a], chroma[b], p.grey_chroma) > p.hue_degrees:
                     continue
+                if shaded_grey(a) and shaded_grey(b):
+                    if (a, b) not in seam_cache:
+                        seam_cache[(a, b)] = _seam_step(masks[a], masks[b], lab)
+                    if seam_cache[(a, b)] > p.seam_step:
+                        continue
                 if (a, b) not in cover_cache:
                     cover_cache[(a, b)] = _hull_cover(masks[a] | masks[b], foreground)
                 score = cover_cache[(a, b)]
@@ -251,6 +317,7 @@ def segment_rgb(image_bgr: np.ndarray, params: SegmentationParams | None = None)
         neighbours[a].discard(a)
         chroma[a] = lab[masks[a]][:, 1:].mean(axis=0) - 128.0
         cover_cache = {k: v for k, v in cover_cache.items() if a not in k and b not in k}
+        seam_cache = {k: v for k, v in seam_cache.items() if a not in k and b not in k}
     # Give each object back its black outline: dark pixels within the gap of its faces.
     dark = image_bgr.max(axis=2) < 255 * max(p.value, 0.25)
     segments = []
