@@ -72,6 +72,12 @@ class Segment:
         return int(self.mask.sum()) if self.mask is not None else self.box[2] * self.box[3]
 
 
+def _square_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Squared Lab distance per pixel (thresholds compare squares: no square root over the picture)."""
+    d = a - b
+    return np.einsum("...c,...c->...", d, d)
+
+
 def _grow(lab: np.ndarray, mask: np.ndarray, step: float) -> np.ndarray:
     """Label map of the connected regions of ``mask`` whose neighbouring pixels differ by under ``step`` in
     Lab (-1 outside ``mask``)."""
@@ -80,8 +86,7 @@ def _grow(lab: np.ndarray, mask: np.ndarray, step: float) -> np.ndarray:
     rows, cols = [], []
     for dy, dx in ((0, 1), (1, 0)):
         both = mask[: h - dy, : w - dx] & mask[dy:, dx:]
-        diff = np.linalg.norm(lab[: h - dy, : w - dx] - lab[dy:, dx:], axis=2)
-        ok = both & (diff < step)
+        ok = both & (_square_distance(lab[: h - dy, : w - dx], lab[dy:, dx:]) < step * step)
         rows.append(idx[: h - dy, : w - dx][ok])
         cols.append(idx[dy:, dx:][ok])
     r, c = np.concatenate(rows), np.concatenate(cols)
@@ -186,8 +191,8 @@ def _flat_faces(lab: np.ndarray, grey: np.ndarray, kernel: np.ndarray, p: Segmen
     pad = np.pad(lab, ((1, 1), (1, 1), (0, 0)), mode="edge")
     step = np.zeros(grey.shape, np.float32)
     for dy, dx in ((0, 1), (2, 1), (1, 0), (1, 2)):
-        step = np.maximum(step, np.linalg.norm(pad[dy : dy + h, dx : dx + w] - lab, axis=2))
-    flat = grey & (step < p.flat_step)
+        step = np.maximum(step, _square_distance(pad[dy : dy + h, dx : dx + w], lab))
+    flat = grey & (step < p.flat_step**2)
     shaded = cv2.morphologyEx((grey & ~flat).astype(np.uint8), cv2.MORPH_OPEN, kernel).astype(bool)
     n, comp, stats, _ = cv2.connectedComponentsWithStats(flat.astype(np.uint8), connectivity=4)
     faces = np.full(grey.shape, -1, np.int32)
@@ -200,7 +205,7 @@ def _flat_faces(lab: np.ndarray, grey: np.ndarray, kernel: np.ndarray, p: Segmen
         m = comp[y0:y1, x0:x1] == k
         ring = cv2.dilate(m.astype(np.uint8), ring_kernel).astype(bool) & ~m
         colour = lab[y0:y1, x0:x1][m].mean(axis=0)
-        close = np.linalg.norm(lab[y0:y1, x0:x1] - colour, axis=2) < p.color_step
+        close = _square_distance(lab[y0:y1, x0:x1], colour) < p.color_step**2
         smooth = ring & shaded[y0:y1, x0:x1] & close
         thin = cv2.distanceTransform(m.astype(np.uint8), cv2.DIST_L2, 3).max() < p.band_width
         if not thin or smooth.sum() < p.face_smooth * (ring & grey[y0:y1, x0:x1]).sum():
