@@ -21,8 +21,6 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from lsp_torch.data.corpus import Scene
 
@@ -80,21 +78,16 @@ def _square_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def _grow(lab: np.ndarray, mask: np.ndarray, step: float) -> np.ndarray:
     """Label map of the connected regions of ``mask`` whose neighbouring pixels differ by under ``step`` in
-    Lab (-1 outside ``mask``)."""
+    Lab (-1 outside ``mask``), labelled in raster order of their first pixel."""
     h, w = mask.shape
-    idx = np.arange(h * w).reshape(h, w)
-    rows, cols = [], []
-    for dy, dx in ((0, 1), (1, 0)):
-        both = mask[: h - dy, : w - dx] & mask[dy:, dx:]
-        ok = both & (_square_distance(lab[: h - dy, : w - dx], lab[dy:, dx:]) < step * step)
-        rows.append(idx[: h - dy, : w - dx][ok])
-        cols.append(idx[dy:, dx:][ok])
-    r, c = np.concatenate(rows), np.concatenate(cols)
-    graph = coo_matrix((np.ones(len(r), dtype=np.int8), (r, c)), shape=(h * w, h * w))
-    _, labels = connected_components(graph, directed=False)
-    labels = labels.reshape(h, w)
-    labels[~mask] = -1
-    return labels
+    # Pixels on the even points of a doubled grid, the links between neighbours on the points between them:
+    # connected components of that grid are the regions.
+    grid = np.zeros((2 * h - 1, 2 * w - 1), np.uint8)
+    grid[::2, ::2] = mask
+    grid[::2, 1::2] = mask[:, :-1] & mask[:, 1:] & (_square_distance(lab[:, :-1], lab[:, 1:]) < step * step)
+    grid[1::2, ::2] = mask[:-1] & mask[1:] & (_square_distance(lab[:-1], lab[1:]) < step * step)
+    _, labels = cv2.connectedComponents(grid, connectivity=4, ltype=cv2.CV_32S)
+    return labels[::2, ::2] - 1
 
 
 def background_mask(lab: np.ndarray, p: SegmentationParams) -> np.ndarray:
