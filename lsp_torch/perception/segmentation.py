@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
+from scipy import ndimage
 
 from lsp_torch.data.corpus import Scene
 
@@ -70,6 +71,17 @@ class Segment:
         return int(self.mask.sum()) if self.mask is not None else self.box[2] * self.box[3]
 
 
+def _channel_max(image: np.ndarray) -> np.ndarray:
+    """Per-pixel maximum over the colour channels."""
+    b, g, r = cv2.split(image)
+    return cv2.max(cv2.max(b, g), r)
+
+
+def _channel_min(image: np.ndarray) -> np.ndarray:
+    b, g, r = cv2.split(image)
+    return cv2.min(cv2.min(b, g), r)
+
+
 def _square_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Squared Lab distance per pixel (thresholds compare squares: no square root over the picture)."""
     d = a - b
@@ -110,8 +122,7 @@ def background_mask(lab: np.ndarray, p: SegmentationParams) -> np.ndarray:
 def _regions(image_bgr: np.ndarray, p: SegmentationParams) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
     """Label map of colour-grown regions over foreground pixels (-1 elsewhere), the Lab image, the flat faces'
     pixels, and whether edges split the shaded grey foreground (then seams keep its regions apart)."""
-    f = image_bgr.astype(np.float32) / 255.0
-    mx, mn = f.max(axis=2), f.min(axis=2)
+    mx, mn = _channel_max(image_bgr).astype(np.float32) / 255.0, _channel_min(image_bgr).astype(np.float32) / 255.0
     sat = (mx - mn) / np.maximum(mx, 1e-6)
     bright = mx > p.value
     lab = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2LAB).astype(np.float32)
@@ -215,13 +226,13 @@ def _hue_angle(u: np.ndarray, v: np.ndarray, grey: float) -> float:
     return float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
 
 
-def _hull_cover(mask: np.ndarray, foreground: np.ndarray) -> float:
-    pts = cv2.findNonZero(mask.astype(np.uint8))
-    hull = cv2.convexHull(pts)
-    hull_mask = np.zeros(mask.shape, np.uint8)
-    cv2.fillConvexPoly(hull_mask, hull, 1)
-    inside = hull_mask.astype(bool)
-    return float((inside & foreground).sum() / max(inside.sum(), 1))
+def _hull_cover(region: _Crop, foreground: np.ndarray) -> float:
+    """Share of the region's convex hull that is foreground."""
+    hull = cv2.convexHull(cv2.findNonZero(region.mask.astype(np.uint8)))
+    inside = np.zeros(region.mask.shape, np.uint8)
+    cv2.fillConvexPoly(inside, hull, 1)
+    inside = inside.astype(bool)
+    return float((inside & foreground[region.window()]).sum() / max(inside.sum(), 1))
 
 
 def filter_boxes(segments: list[Segment], min_area: int, max_aspect: float) -> list[Segment]:
@@ -252,19 +263,66 @@ def _seam_step(a: np.ndarray, b: np.ndarray, lab: np.ndarray, reach: int = 3) ->
     return float(np.median(np.abs(L[near_b] - L[ay, ax][nearest[near_b] - 1])))
 
 
-def _adjacent(masks: dict[int, np.ndarray], kernel: np.ndarray) -> dict[int, set[int]]:
+@dataclass(frozen=True)
+class _Crop:
+    """A region's pixels: a mask over the window of the picture whose top left corner is ``(y0, x0)``."""
+
+    y0: int
+    x0: int
+    mask: np.ndarray  # bool
+
+    def window(self, pad: int = 0, shape: tuple[int, ...] | None = None) -> tuple[slice, slice]:
+        h, w = self.mask.shape
+        y0, x0 = max(self.y0 - pad, 0), max(self.x0 - pad, 0)
+        y1, x1 = self.y0 + h + pad, self.x0 + w + pad
+        if shape is not None:
+            y1, x1 = min(y1, shape[0]), min(x1, shape[1])
+        return slice(y0, y1), slice(x0, x1)
+
+    def full(self, shape: tuple[int, ...]) -> np.ndarray:
+        out = np.zeros(shape[:2], dtype=bool)
+        out[self.window()] = self.mask
+        return out
+
+    def union(self, other: _Crop) -> _Crop:
+        y0, x0 = min(self.y0, other.y0), min(self.x0, other.x0)
+        y1 = max(self.y0 + self.mask.shape[0], other.y0 + other.mask.shape[0])
+        x1 = max(self.x0 + self.mask.shape[1], other.x0 + other.mask.shape[1])
+        mask = np.zeros((y1 - y0, x1 - x0), dtype=bool)
+        for c in (self, other):
+            h, w = c.mask.shape
+            mask[c.y0 - y0 : c.y0 - y0 + h, c.x0 - x0 : c.x0 - x0 + w] |= c.mask
+        return _Crop(y0, x0, mask)
+
+    def grown(self, kernel: np.ndarray, shape: tuple[int, ...]) -> _Crop:
+        """The region dilated by ``kernel`` (clipped to the picture)."""
+        r = kernel.shape[0] // 2
+        ys, xs = self.window(r, shape)
+        canvas = np.zeros((ys.stop - ys.start, xs.stop - xs.start), np.uint8)
+        h, w = self.mask.shape
+        canvas[self.y0 - ys.start : self.y0 - ys.start + h, self.x0 - xs.start : self.x0 - xs.start + w] = self.mask
+        return _Crop(ys.start, xs.start, cv2.dilate(canvas, kernel).astype(bool))
+
+    def meets(self, other: _Crop) -> bool:
+        """Whether the two share a pixel."""
+        y0, x0 = max(self.y0, other.y0), max(self.x0, other.x0)
+        y1 = min(self.y0 + self.mask.shape[0], other.y0 + other.mask.shape[0])
+        x1 = min(self.x0 + self.mask.shape[1], other.x0 + other.mask.shape[1])
+        if y0 >= y1 or x0 >= x1:
+            return False
+        a = self.mask[y0 - self.y0 : y1 - self.y0, x0 - self.x0 : x1 - self.x0]
+        b = other.mask[y0 - other.y0 : y1 - other.y0, x0 - other.x0 : x1 - other.x0]
+        return bool((a & b).any())
+
+
+def _adjacent(regions: dict[int, _Crop], kernel: np.ndarray, shape: tuple[int, ...]) -> dict[int, set[int]]:
     """Regions within the kernel's reach of one another (the outline gap bridged); a symmetric relation."""
-    grown = {i: cv2.dilate(m.astype(np.uint8), kernel) for i, m in masks.items()}
-    boxes = {i: cv2.boundingRect(g) for i, g in grown.items()}
-    out: dict[int, set[int]] = {i: set() for i in masks}
-    keys = sorted(masks)
+    grown = {i: r.grown(kernel, shape) for i, r in regions.items()}
+    out: dict[int, set[int]] = {i: set() for i in regions}
+    keys = sorted(regions)
     for n, a in enumerate(keys):
-        ax, ay, aw, ah = boxes[a]
         for b in keys[n + 1 :]:
-            bx, by, bw, bh = boxes[b]
-            if bx >= ax + aw or ax >= bx + bw or by >= ay + ah or ay >= by + bh:
-                continue
-            if (grown[a].astype(bool) & masks[b]).any():
+            if grown[a].meets(regions[b]):
                 out[a].add(b)
                 out[b].add(a)
     return out
@@ -274,13 +332,23 @@ def segment_rgb(image_bgr: np.ndarray, params: SegmentationParams | None = None)
     """Segment an 8-bit BGR image into objects; segments come ordered left to right by box centre."""
     p = params or SegmentationParams()
     labels, lab, flat, seams = _regions(image_bgr, p)
-    ids, counts = np.unique(labels[labels >= 0], return_counts=True)
-    masks = {int(i): labels == i for i in ids[counts >= p.min_region]}
+    shape = labels.shape
+    windows = ndimage.find_objects(labels + 1)
+    regions: dict[int, _Crop] = {}
+    for i, window in enumerate(windows):
+        if window is not None:
+            mask = labels[window] == i
+            if mask.sum() >= p.min_region:
+                regions[i] = _Crop(window[0].start, window[1].start, mask)
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * p.gap + 1, 2 * p.gap + 1))
     foreground = cv2.morphologyEx((labels >= 0).astype(np.uint8), cv2.MORPH_CLOSE, kernel).astype(bool)
-    chroma = {i: lab[m][:, 1:].mean(axis=0) - 128.0 for i, m in masks.items()}
-    is_flat = {i: bool(flat[m].any()) for i, m in masks.items()}
-    neighbours = _adjacent(masks, kernel)
+
+    def mean_chroma(r: _Crop) -> np.ndarray:
+        return lab[r.window()][r.mask][:, 1:].mean(axis=0) - 128.0
+
+    chroma = {i: mean_chroma(r) for i, r in regions.items()}
+    is_flat = {i: bool(flat[r.window()][r.mask].any()) for i, r in regions.items()}
+    neighbours = _adjacent(regions, kernel, shape)
     cover_cache: dict[tuple[int, int], float] = {}
     seam_cache: dict[tuple[int, int], float] = {}
 
@@ -289,38 +357,40 @@ def segment_rgb(image_bgr: np.ndarray, params: SegmentationParams | None = None)
 
     while True:
         best: tuple[float, int, int] | None = None
-        for a in sorted(masks):
+        for a in sorted(regions):
             for b in sorted(n for n in neighbours[a] if n > a):
                 if is_flat[a] != is_flat[b] or _hue_angle(chroma[a], chroma[b], p.grey_chroma) > p.hue_degrees:
                     continue
                 if shaded_grey(a) and shaded_grey(b):
                     if (a, b) not in seam_cache:
-                        seam_cache[(a, b)] = _seam_step(masks[a], masks[b], lab)
+                        seam_cache[(a, b)] = _seam_step(regions[a].full(shape), regions[b].full(shape), lab)
                     if seam_cache[(a, b)] > p.seam_step:
                         continue
                 if (a, b) not in cover_cache:
-                    cover_cache[(a, b)] = _hull_cover(masks[a] | masks[b], foreground)
+                    cover_cache[(a, b)] = _hull_cover(regions[a].union(regions[b]), foreground)
                 score = cover_cache[(a, b)]
                 if best is None or score > best[0]:
                     best = (score, a, b)
         if best is None or best[0] < p.cover:
             break
         _, a, b = best
-        masks[a] = masks[a] | masks.pop(b)
+        regions[a] = regions[a].union(regions.pop(b))
         for n in neighbours.pop(b):
             neighbours[n].discard(b)
             if n != a:
                 neighbours[n].add(a)
                 neighbours[a].add(n)
         neighbours[a].discard(a)
-        chroma[a] = lab[masks[a]][:, 1:].mean(axis=0) - 128.0
+        chroma[a] = mean_chroma(regions[a])
         cover_cache = {k: v for k, v in cover_cache.items() if a not in k and b not in k}
         seam_cache = {k: v for k, v in seam_cache.items() if a not in k and b not in k}
     # Give each object back its black outline: dark pixels within the gap of its faces.
-    dark = image_bgr.max(axis=2) < 255 * max(p.value, 0.25)
+    dark = _channel_max(image_bgr) < 255 * max(p.value, 0.25)
     segments = []
-    for m in masks.values():
-        full = m | (cv2.dilate(m.astype(np.uint8), kernel).astype(bool) & dark)
+    for r in regions.values():
+        g = r.grown(kernel, shape)
+        full = r.full(shape)
+        full[g.window()] |= g.mask & dark[g.window()]
         ys, xs = np.nonzero(full)
         box = (int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1))
         segments.append(Segment(box=box, mask=full))
