@@ -63,6 +63,7 @@ tables-synthetic: setup
 
 bench: setup
 	$(PY) benchmarks/synthetic.py --out $(OUT)/bench_synthetic.json
+	$(PY) benchmarks/perception.py --out $(OUT)/bench_perception.json --baseline d81e2c1
 	$(PY) benchmarks/interactive.py --out $(OUT)/bench_interactive.json
 	$(PY) benchmarks/inference.py --out $(OUT)/bench_inference.json
 	$(PY) benchmarks/train_cv.py --out $(OUT)/bench_train_cv.json --baseline 079aee6
