@@ -102,7 +102,8 @@ def ensure_variants(cfg: DictConfig, run_dir: Path, variants: list[str], folds: 
             log.info("%s: the folds of %s itself (trained with the same config)", v, run_dir)
             vdir = Path(run_dir)
         else:
-            log.info("training %s into %s", v, vdir)
+            log.warning("no fold models of %s under %s: training them into %s now (to evaluate only some "
+                        "variants, name them: 'task.variants=[...]')", v, run_dir, vdir)
             train(vcfg, vdir)
         dirs[v] = vdir
     return dirs
