@@ -41,6 +41,8 @@ perception-hard: setup
 	for case in synthetic_rgb synthetic_rgb_stacks synthetic_rgb_grey synthetic_rgb_occluded; do \
 	  $(PY) evaluate.py task=perception data=$$case data.generator.scenes=80 report_path=$(OUT)/hard/$$case.json || exit 1; \
 	done
+	$(PY) -m lsp_torch.synthetic.occluded --corpus ../shared/data/stars2 --out .cache/stars2_occluded
+	$(PY) evaluate.py task=perception data=stars2 data.root=.cache/stars2_occluded report_path=$(OUT)/hard/stars2_occluded.json
 
 # The interactive page on http://127.0.0.1:8000 (from an empty model; RUN=outputs/train/lsp_det to start trained)
 interact: setup
