@@ -5,7 +5,9 @@ regions along the picture's edge (a floor and walls, a white page) and thin regi
 frame). Grey objects on white are found that way; lines and slivers of walls that the background's region
 growing left out are removed by a morphological opening of that grey foreground. Its flat faces (a cube's, drawn
 without outlines) are set apart from its shaded regions (balls, cones), so that a ball half behind a cube whose
-grey it matches along the seam is not grown into the cube; faces merge only with faces. Region growing then joins
+grey it matches along the seam is not grown into the cube; faces merge only with faces. On noise-free pictures
+(renderings), edges inside the shaded grey foreground also bar region growing, and two shaded grey regions whose
+lightness steps at their seam stay apart (a ball behind a cone). Region growing then joins
 neighbouring foreground pixels of similar Lab colour, which splits the renders into faces (a cube shows up to
 three, each shaded differently and bounded by black outlines). Adjacent regions of the same hue, or both grey,
 are then merged greedily, most convex union first: a face group is accepted as one object while
