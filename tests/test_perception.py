@@ -293,6 +293,12 @@ def test_occluded_copy_hides_half_of_an_object_behind_its_neighbour(shared, tmp_
         found[name] = len(match_boxes([o.bbox for o in scene.objects], [s.box for s in segs], 0.5))
     assert found["all"] == len(scene.objects) == 15, found
     assert max(found["no flat faces"], found["no edges"], found["no seams"]) < 15, found
+    # In 08f-t1n some faces fade into the shading beside them along a seam: only their width keeps them faces.
+    scene = corpus.scenes["08f-t1n"]
+    image = cv2.imread(str(scene.clean_image))
+    gt = [o.bbox for o in scene.objects]
+    assert len(match_boxes(gt, [s.box for s in segment_rgb(image)], 0.5)) == len(gt) == 15
+    assert len(match_boxes(gt, [s.box for s in segment_rgb(image, SegmentationParams(band_width=1e9))], 0.5)) < 15
     # On a noisy picture (a photo, a noisy render) fixed Canny thresholds would find texture: no edges there.
     noisy = np.clip(image + np.random.default_rng(0).normal(0, 3, image.shape), 0, 255).astype(np.uint8)
     boxes = [s.box for s in segment_rgb(noisy)]
