@@ -127,6 +127,22 @@ def test_hand_drawn_balls_on_and_behind_cubes_are_their_own_segments(case: str) 
         assert max(float((s.mask & m).sum() / (s.mask | m).sum()) for s in segs) >= 0.8
 
 
+def test_each_pixels_largest_neighbour_step_matches_a_direct_count() -> None:
+    """The shared neighbour steps that flat faces read: each pixel's largest squared Lab step to one of its four
+    neighbours, none beyond the picture's edge."""
+    from lsp_torch.perception.segmentation import _Steps
+
+    lab = np.random.default_rng(0).uniform(0, 255, (7, 9, 3)).astype(np.float32)
+    h, w = lab.shape[:2]
+    want = np.zeros((h, w), np.float32)
+    for y in range(h):
+        for x in range(w):
+            for ny, nx in ((y - 1, x), (y + 1, x), (y, x - 1), (y, x + 1)):
+                if 0 <= ny < h and 0 <= nx < w:
+                    want[y, x] = max(want[y, x], float(((lab[y, x] - lab[ny, nx]) ** 2).sum()))
+    np.testing.assert_allclose(_Steps.of(lab).largest(), want, rtol=1e-5)
+
+
 def test_filters_drop_thin_boxes_and_specks():
     m = np.zeros((50, 200), bool)
     thin = Segment((0, 0, 110, 10), m)  # 1:11

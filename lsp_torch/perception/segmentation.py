@@ -90,7 +90,30 @@ def _square_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.einsum("...c,...c->...", d, d)
 
 
-def _grow(lab: np.ndarray, mask: np.ndarray, step: float) -> np.ndarray:
+@dataclass(frozen=True)
+class _Steps:
+    """Squared Lab distances between neighbouring pixels: ``across`` to the right neighbour ([H, W-1]), ``down`` to
+    the one below ([H-1, W]). Computed once a picture: region growing and flat faces all read them."""
+
+    across: np.ndarray
+    down: np.ndarray
+
+    @staticmethod
+    def of(lab: np.ndarray) -> _Steps:
+        return _Steps(_square_distance(lab[:, :-1], lab[:, 1:]), _square_distance(lab[:-1], lab[1:]))
+
+    def largest(self) -> np.ndarray:
+        """Each pixel's largest squared step to one of its four neighbours (0 towards the picture's edge)."""
+        h, w = self.down.shape[0] + 1, self.across.shape[1] + 1
+        out = np.zeros((h, w), np.float32)
+        np.maximum(out[:, :-1], self.across, out=out[:, :-1])
+        np.maximum(out[:, 1:], self.across, out=out[:, 1:])
+        np.maximum(out[:-1], self.down, out=out[:-1])
+        np.maximum(out[1:], self.down, out=out[1:])
+        return out
+
+
+def _grow(steps: _Steps, mask: np.ndarray, step: float) -> np.ndarray:
     """Label map of the connected regions of ``mask`` whose neighbouring pixels differ by under ``step`` in
     Lab (-1 outside ``mask``), labelled in raster order of their first pixel."""
     h, w = mask.shape
@@ -98,16 +121,16 @@ def _grow(lab: np.ndarray, mask: np.ndarray, step: float) -> np.ndarray:
     # connected components of that grid are the regions.
     grid = np.zeros((2 * h - 1, 2 * w - 1), np.uint8)
     grid[::2, ::2] = mask
-    grid[::2, 1::2] = mask[:, :-1] & mask[:, 1:] & (_square_distance(lab[:, :-1], lab[:, 1:]) < step * step)
-    grid[1::2, ::2] = mask[:-1] & mask[1:] & (_square_distance(lab[:-1], lab[1:]) < step * step)
+    grid[::2, 1::2] = mask[:, :-1] & mask[:, 1:] & (steps.across < step * step)
+    grid[1::2, ::2] = mask[:-1] & mask[1:] & (steps.down < step * step)
     _, labels = cv2.connectedComponents(grid, connectivity=4, ltype=cv2.CV_32S)
     return labels[::2, ::2] - 1
 
 
-def background_mask(lab: np.ndarray, p: SegmentationParams) -> np.ndarray:
+def background_mask(lab: np.ndarray, p: SegmentationParams, steps: _Steps | None = None) -> np.ndarray:
     """Pixels of the picture's background: smooth regions that are large and reach the edge band, or that lie
-    mostly inside it."""
-    labels = _grow(lab, np.ones(lab.shape[:2], dtype=bool), p.background_step)
+    mostly inside it. ``steps`` are ``lab``'s neighbour steps when already known."""
+    labels = _grow(steps or _Steps.of(lab), np.ones(lab.shape[:2], dtype=bool), p.background_step)
     h, w = labels.shape
     m = max(2, int(p.edge_band * min(h, w)))
     band = np.ones((h, w), dtype=bool)
@@ -129,7 +152,8 @@ def _regions(image_bgr: np.ndarray, p: SegmentationParams) -> tuple[np.ndarray, 
     bright = mx > p.value
     lab = cv2.cvtColor(image_bgr, cv2.COLOR_BGR2LAB).astype(np.float32)
     fg = (sat > p.saturation) & bright
-    background = background_mask(lab, p)
+    steps = _Steps.of(lab)
+    background = background_mask(lab, p, steps)
     if background.any():
         # Grey foreground stays clear of coloured objects by the outline gap: their anti-aliased rims are grey.
         near = cv2.dilate(fg.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * p.gap + 1,) * 2))
@@ -137,22 +161,22 @@ def _regions(image_bgr: np.ndarray, p: SegmentationParams) -> tuple[np.ndarray, 
         grey = (~background & bright & ~near.astype(bool)).astype(np.uint8)
         grey = cv2.morphologyEx(grey, cv2.MORPH_OPEN, kernel).astype(bool)
         if p.flat_step > 0:
-            return _split_grey(image_bgr, lab, fg, grey, background, kernel, p)
+            return _split_grey(image_bgr, lab, steps, fg, grey, background, kernel, p)
         fg |= grey
-    return _grow(lab, fg, p.color_step), lab, np.zeros(fg.shape, dtype=bool), False
+    return _grow(steps, fg, p.color_step), lab, np.zeros(fg.shape, dtype=bool), False
 
 
-def _split_grey(image_bgr: np.ndarray, lab: np.ndarray, fg: np.ndarray, grey: np.ndarray, background: np.ndarray,
-                kernel: np.ndarray, p: SegmentationParams
+def _split_grey(image_bgr: np.ndarray, lab: np.ndarray, steps: _Steps, fg: np.ndarray, grey: np.ndarray,
+                background: np.ndarray, kernel: np.ndarray, p: SegmentationParams
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:  # fmt: skip
     """``_regions`` where grey objects may stand behind one another without outlines: flat faces grow apart from
     shaded regions, and on noise-free pictures edges inside the shaded grey foreground bar region growing."""
-    faces = _flat_faces(lab, grey, kernel, p)
+    faces = _flat_faces(lab, steps, grey, kernel, p)
     flat = faces >= 0
     rest = cv2.morphologyEx((grey & ~flat).astype(np.uint8), cv2.MORPH_OPEN, kernel).astype(bool)
     seams = _noise_free(lab, background, p)
     barrier = _shading_edges(image_bgr, fg | grey, p) & rest if seams else np.zeros(rest.shape, dtype=bool)
-    labels = _grow(lab, (fg | (rest & ~barrier)) & ~flat, p.color_step)
+    labels = _grow(steps, (fg | (rest & ~barrier)) & ~flat, p.color_step)
     if barrier.any():
         # Edge pixels and the specks between edges go to the regions beside them (within the outline gap).
         ids, counts = np.unique(labels[labels >= 0], return_counts=True)
@@ -187,18 +211,15 @@ def _shading_edges(image_bgr: np.ndarray, foreground: np.ndarray, p: Segmentatio
     return edges & cv2.erode(foreground.astype(np.uint8), inset).astype(bool)
 
 
-def _flat_faces(lab: np.ndarray, grey: np.ndarray, kernel: np.ndarray, p: SegmentationParams) -> np.ndarray:
+def _flat_faces(lab: np.ndarray, steps: _Steps, grey: np.ndarray, kernel: np.ndarray,
+                p: SegmentationParams) -> np.ndarray:
     """Label map (-1 elsewhere) of the grey foreground's flat faces: connected pixels each within ``flat_step``
     of its four neighbours, ``min_region`` pixels or more, and not a shading band: a thin flat region whose rim
     inside the grey foreground is mostly a smooth continuation into shaded pixels (the flat bands of a cone's
     highlight or a ball's shading fade into the rest of the cone or ball; a cube's faces meet outlines or other
     faces, and are wider, since a face partly hidden by a ball of its grey fades into the ball too)."""
     h, w = grey.shape
-    pad = np.pad(lab, ((1, 1), (1, 1), (0, 0)), mode="edge")
-    step = np.zeros(grey.shape, np.float32)
-    for dy, dx in ((0, 1), (2, 1), (1, 0), (1, 2)):
-        step = np.maximum(step, _square_distance(pad[dy : dy + h, dx : dx + w], lab))
-    flat = grey & (step < p.flat_step**2)
+    flat = grey & (steps.largest() < p.flat_step**2)
     shaded = cv2.morphologyEx((grey & ~flat).astype(np.uint8), cv2.MORPH_OPEN, kernel).astype(bool)
     n, comp, stats, _ = cv2.connectedComponentsWithStats(flat.astype(np.uint8), connectivity=4)
     faces = np.full(grey.shape, -1, np.int32)
@@ -393,7 +414,8 @@ def segment_rgb(image_bgr: np.ndarray, params: SegmentationParams | None = None)
         g = r.grown(kernel, shape)
         full = r.full(shape)
         full[g.window()] |= g.mask & dark[g.window()]
-        ys, xs = np.nonzero(full)
+        ys, xs = np.nonzero(full[g.window()])  # the grown window holds every pixel of the segment
+        ys, xs = ys + g.y0, xs + g.x0
         box = (int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1))
         segments.append(Segment(box=box, mask=full))
     segments = filter_boxes(segments, p.min_area, p.max_aspect)
