@@ -32,6 +32,7 @@ FINGERPRINT_FILE = "fingerprint.json"
 LOCK_FILE = ".writer.lock"
 #: Keys that do not change what a fold learns or reports: where files go, progress, processes, logging.
 NOT_DECIDING = ("run_dir", "n_jobs", "fold_subset", "paths", "logger", "trainer.progress", "trainer.resume",
+                "trainer.eval_every",  # per-epoch curves only: the fold's model and its final report are the same
                 "trainer.retrain",  # the name trainer.overwrite had before run folders were checked
                 "trainer.overwrite", "data.generator.workers", "hparams_search", "experiment")  # fmt: skip
 #: Keys whose values are paths, compared after resolving them (the same corpus seen from another folder).
@@ -100,8 +101,8 @@ def first_difference(saved: Mapping[str, Any], asked: Mapping[str, Any]) -> str 
 
 def _saved_fingerprint(fold_dir: Path) -> dict[str, Any] | None:
     path = fold_dir / FINGERPRINT_FILE
-    if path.is_file():
-        return json.loads(path.read_text())
+    if path.is_file():  # filtered again: a key may have stopped deciding since the fold was saved
+        return fingerprint(json.loads(path.read_text()))
     model = fold_dir / "model.pt"
     if model.is_file():  # a run from before fingerprints: its model carries the resolved config
         import torch

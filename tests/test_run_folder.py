@@ -16,7 +16,7 @@ from hydra import compose, initialize_config_dir
 
 from lsp_torch.config import PROJECT_ROOT
 from lsp_torch.experiment import train
-from lsp_torch.run_folder import RunFolderError, WriterLock, fingerprint, first_difference
+from lsp_torch.run_folder import RunFolderError, WriterLock, fingerprint, first_difference, flatten
 
 CONF = str(PROJECT_ROOT / "conf")
 
@@ -61,6 +61,32 @@ def test_a_run_folder_of_another_config_is_refused_until_overwritten(small_corpu
     lsp = train(_cfg([*base, "model=lsp", "trainer.overwrite=true"]), run)
     assert lsp["model"] == "lsp" and json.loads((run / "metrics.json").read_text())["model"] == "lsp"
     assert json.loads((run / "fold0" / "fingerprint.json").read_text())["model.name"] == "lsp"
+
+
+def test_a_fold_trained_without_per_epoch_evaluation_is_reused_when_it_is_asked_for(small_corpus: Path,
+                                                                                       tmp_path: Path) -> None:
+    """Per-epoch evaluation draws curves only: the fold's weights and report are those of a run without it, so a
+    fold trained with ``trainer.eval_every=0`` (the fast setting for 15-object corpora) serves ``evaluate.py``."""
+    import torch
+
+    base = _base(small_corpus, tmp_path)
+    quiet = train(_cfg([*base, "trainer.epochs=2", "trainer.eval_every=0"]), tmp_path / "quiet")
+    curves = train(_cfg([*base, "trainer.epochs=2", "trainer.eval_every=1"]), tmp_path / "curves")
+    a, b = (torch.load(tmp_path / r / "fold0" / "model.pt", weights_only=False) for r in ("quiet", "curves"))
+    assert "heldout_accuracy" in b["history"][0] and "heldout_accuracy" not in a["history"][0]
+    tensors = [(k, v) for k, v in flatten(a["model"]).items() if isinstance(v, torch.Tensor)]
+    assert tensors and all(torch.equal(v, flatten(b["model"])[k]) for k, v in tensors)  # bit-identical weights
+    assert {k: v for k, v in flatten(a["model"]).items() if not isinstance(v, torch.Tensor)} == {
+        k: v for k, v in flatten(b["model"]).items() if not isinstance(v, torch.Tensor)}
+    assert quiet["accuracy"] == curves["accuracy"]
+    stamp = (tmp_path / "quiet" / "fold0" / "model.pt").stat().st_mtime_ns
+    train(_cfg([*base, "trainer.epochs=2", "trainer.eval_every=1"]), tmp_path / "quiet")  # loaded, not refused
+    assert (tmp_path / "quiet" / "fold0" / "model.pt").stat().st_mtime_ns == stamp
+    saved = json.loads((tmp_path / "quiet" / "fold0" / "fingerprint.json").read_text())
+    old = tmp_path / "quiet" / "fold0" / "fingerprint.json"  # as a fold saved before the key stopped deciding
+    old.write_text(json.dumps({**saved, "trainer.eval_every": 0}))
+    train(_cfg([*base, "trainer.epochs=2", "trainer.eval_every=1"]), tmp_path / "quiet")
+    assert (tmp_path / "quiet" / "fold0" / "model.pt").stat().st_mtime_ns == stamp
 
 
 def test_a_partial_fold_of_another_config_is_refused(small_corpus: Path, tmp_path: Path) -> None:
