@@ -55,7 +55,9 @@ ADDED_KEYS = {"model.soft_penalty": 1.0, "data.generator.scene.same_colour_stack
               "segmentation.params.flat_step": 0.0, "segmentation.params.face_smooth": 0.25,
               "segmentation.params.band_width": 3.3, "segmentation.params.canny_low": 50,
               "segmentation.params.canny_high": 0, "segmentation.params.edge_inset": 5,
-              "segmentation.params.edge_noise": 1.0, "segmentation.params.seam_step": 0.0}
+              "segmentation.params.edge_noise": 1.0, "segmentation.params.seam_step": 0.0,
+              # junctions (session 15): rim pixels at concave silhouette turns linked regions before it
+              "segmentation.params.junction_radius": 7, "segmentation.params.junction_share": 1.0}
 #: Files of a fold that ``trainer.overwrite=true`` removes.
 FOLD_FILES = ("model.pt", "checkpoint.pt", FINGERPRINT_FILE, "lexicon.json", "config.yaml")
 

@@ -104,27 +104,61 @@ def _grey_ball(img: np.ndarray, cx: int, cy: int, r: int) -> np.ndarray:
     return inside
 
 
-CASES = ["ball on a cube of its colour", "ball half behind a cube", "grey ball half behind a grey cube on white"]
+def _grey_cone_before_ball(k: int = 4) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A Stars2-like grey cone (grey constant along lines through its apex, lit from the left) in front of a
+    shaded grey ball on white, drawn at ``k`` times the size and shrunk (anti-aliased rims, as a renderer's);
+    the picture and the two visible masks."""
+    h, w = 240 * k, 320 * k
+    img = np.full((h, w), 255.0)
+    yy, xx = np.mgrid[:h, :w]
+    cx, cy, r = 190 * k, 140 * k, 32 * k
+    dx, dy = (xx - cx) / r, (yy - cy) / r
+    ball = dx**2 + dy**2 <= 1
+    light = np.array([-0.5, -0.5, 0.7]) / np.linalg.norm([-0.5, -0.5, 0.7])
+    cos = dx * light[0] + dy * light[1] + np.sqrt(np.clip(1 - dx**2 - dy**2, 0, 1)) * light[2]
+    img[ball] = (90 + 150 * (0.5 + 0.5 * cos))[ball]
+    ax, ay, base, half = 150 * k, 70 * k, 180 * k, 45 * k
+    cone = np.zeros((h, w), np.uint8)
+    cv2.fillConvexPoly(cone, np.array([[ax, ay], [ax - half, base], [ax + half, base]]), 1)
+    cv2.ellipse(cone, (ax, base), (half, half // 4), 0, 0, 180, 1, -1)
+    cone = cone.astype(bool)
+    t = np.clip((xx - ax) / np.maximum((yy - ay) * half / (base - ay), 1), -1, 1)
+    img[cone] = (235 - 100 * (t + 1) / 2)[cone]
+
+    def small(a: np.ndarray) -> np.ndarray:
+        return cv2.resize(a.astype(np.float32), (320, 240), interpolation=cv2.INTER_AREA)
+
+    picture = np.repeat(np.clip(small(img), 0, 255).round().astype(np.uint8)[..., None], 3, axis=2)
+    return picture, small(ball & ~cone) > 0.5, small(cone) > 0.5
+
+
+CASES = ["ball on a cube of its colour", "ball half behind a cube", "grey ball half behind a grey cube on white",
+         "grey cone in front of a grey ball on white"]
 
 
 @pytest.mark.parametrize("case", CASES)
 def test_hand_drawn_balls_on_and_behind_cubes_are_their_own_segments(case: str) -> None:
     """Outlines part a ball from the cube of its colour it sits on, and a half-hidden ball's visible part from
     the cube in front of it; without outlines (Stars2's style) the cube's flat faces part it from the ball's
-    shading: two segments, IoU >= 0.8 with each visible mask."""
+    shading, and the seam's edges and the silhouette's junctions part a cone from the ball behind it: two
+    segments, IoU >= 0.8 with each visible mask."""
     img = np.full((240, 320, 3), 150, np.uint8)
     if case == CASES[0]:
         masks = [_cube(img, 120, 110, 70, (40, 170, 40)), _ball(img, 165, 95, 22, (40, 170, 40))]
     elif case == CASES[1]:
         masks = [_ball(img, 212, 150, 28, (40, 40, 200)), _cube(img, 110, 100, 80, (200, 60, 30))]
-    else:
+    elif case == CASES[2]:
         img[:] = 255
         masks = [_grey_ball(img, 205, 150, 30), _grey_cube(img, 110, 100, 80)]
+    else:
+        img, *masks = _grey_cone_before_ball()
     masks[0] &= ~masks[1]
     segs = segment_rgb(img)
     assert len(segs) == 2
     for m in masks:
         assert max(float((s.mask & m).sum() / (s.mask | m).sum()) for s in segs) >= 0.8
+    if case == CASES[3]:  # the rim's anti-aliased pixels at the two junctions joined them before
+        assert len(segment_rgb(img, SegmentationParams(junction_share=1.0))) == 1
 
 
 def test_each_pixels_largest_neighbour_step_matches_a_direct_count() -> None:
@@ -315,6 +349,15 @@ def test_occluded_copy_hides_half_of_an_object_behind_its_neighbour(shared, tmp_
     gt = [o.bbox for o in scene.objects]
     assert len(match_boxes(gt, [s.box for s in segment_rgb(image)], 0.5)) == len(gt) == 15
     assert len(match_boxes(gt, [s.box for s in segment_rgb(image, SegmentationParams(band_width=1e9))], 0.5)) < 15
+    # In 04f-t1r seams meet the outline where no edge is looked for (the rim): there the concave turns of the
+    # grey silhouette keep the rim from linking objects (13 of 15 without), while the grey cone standing
+    # before the red cube keeps its two lit halves linked at its base (a red neighbour makes no junction).
+    scene = corpus.scenes["04f-t1r"]
+    image = cv2.imread(str(scene.clean_image))
+    gt = [o.bbox for o in scene.objects]
+    assert len(match_boxes(gt, [s.box for s in segment_rgb(image)], 0.5)) == len(gt) == 15
+    assert len(match_boxes(gt, [s.box for s in segment_rgb(image, SegmentationParams(junction_share=1.0))],
+                           0.5)) < 15  # fmt: skip
     # On a noisy picture (a photo, a noisy render) fixed Canny thresholds would find texture: no edges there.
     noisy = np.clip(image + np.random.default_rng(0).normal(0, 3, image.shape), 0, 255).astype(np.uint8)
     boxes = [s.box for s in segment_rgb(noisy)]

@@ -41,6 +41,15 @@ params:
   edge_inset: 5          # px; edges this close to the foreground's border are silhouettes, not seams
   edge_noise: 1.0        # Lab; mean step between neighbouring background pixels below which edges are used
   seam_step: 8.0         # Lab; median lightness step across the seam above which shaded regions stay apart
+  # Where a seam meets the outline (a T-junction: a cone in front of a ball) the 2 px rim inside edge_inset has
+  # no edges, and its anti-aliased pixels linked the two regions. Rim pixels of the grey foreground at concave
+  # turns of its silhouette bar growing: those whose disc of junction_radius is more than junction_share grey
+  # foreground (a straight silhouette gives 0.54 / 0.62 at 0 / 1 px inside). Chosen on the occluded copy
+  # (synthetic) from {0.65, 0.7, 0.72, 0.75} x radius {5, 7, 9} with Stars2 flat held at 1.000; object recall /
+  # precision there 0.913 / 0.958 -> 0.940 / 0.980 (0.929 / 0.978 at 0.7, 0.912 / 0.956 at 0.75; 0.6 bars
+  # straight rims: Stars2 flat precision 0.71)
+  junction_radius: 7     # px
+  junction_share: 0.65   # 1.0: off
 # RGB-D scenes (a depth/ image and a camera): region growing over depth neighbours (section VI-A)
 depth:
   plane_tolerance: 0.008

@@ -57,6 +57,8 @@ class SegmentationParams:
     edge_inset: int = 5  # px; edges this close to the foreground's border are silhouettes, not seams
     edge_noise: float = 1.0  # Lab; edges only on pictures whose background steps less than this on average
     seam_step: float = 8.0  # Lab; shaded grey regions whose shading steps more than this at their seam stay apart
+    junction_radius: int = 7  # px; the disc around a rim pixel that tells a concave silhouette from a straight one
+    junction_share: float = 0.65  # rim pixels whose disc is more foreground than this bar growing (1: off)
 
 
 @dataclass(frozen=True)
@@ -175,7 +177,10 @@ def _split_grey(image_bgr: np.ndarray, lab: np.ndarray, steps: _Steps, fg: np.nd
     flat = faces >= 0
     rest = cv2.morphologyEx((grey & ~flat).astype(np.uint8), cv2.MORPH_OPEN, kernel).astype(bool)
     seams = _noise_free(lab, background, p)
-    barrier = _shading_edges(image_bgr, fg | grey, p) & rest if seams else np.zeros(rest.shape, dtype=bool)
+    if seams:
+        barrier = (_shading_edges(image_bgr, fg | grey, p) | _junctions(grey, p)) & rest
+    else:
+        barrier = np.zeros(rest.shape, dtype=bool)
     labels = _grow(steps, (fg | (rest & ~barrier)) & ~flat, p.color_step)
     if barrier.any():
         # Edge pixels and the specks between edges go to the regions beside them (within the outline gap).
@@ -209,6 +214,20 @@ def _shading_edges(image_bgr: np.ndarray, foreground: np.ndarray, p: Segmentatio
     edges = cv2.Canny(cv2.cvtColor(image_bgr, cv2.COLOR_BGR2GRAY), p.canny_low, p.canny_high).astype(bool)
     inset = np.ones((p.edge_inset, p.edge_inset), np.uint8)
     return edges & cv2.erode(foreground.astype(np.uint8), inset).astype(bool)
+
+
+def _junctions(foreground: np.ndarray, p: SegmentationParams) -> np.ndarray:
+    """Rim pixels (within ``edge_inset`` of the border, where edges are not looked for) at concave turns of the
+    grey foreground's silhouette: where a seam between two grey objects meets the outline (a T-junction), the
+    rim's anti-aliased pixels would link their regions. A disc of ``junction_radius`` around a rim pixel of a
+    straight or convex silhouette is at most 0.62 foreground (radius 7, 1 px inside); at a junction more
+    (``junction_share``). A coloured neighbour is not part of it: a grey cone's lit halves stay linked where its
+    base meets a red cube's."""
+    fore = foreground.astype(np.uint8)
+    inner = cv2.erode(fore, np.ones((p.edge_inset, p.edge_inset), np.uint8)).astype(bool)
+    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * p.junction_radius + 1,) * 2).astype(np.float32)
+    share = cv2.filter2D(fore.astype(np.float32), -1, disc / disc.sum(), borderType=cv2.BORDER_CONSTANT)
+    return foreground & ~inner & (share > p.junction_share)
 
 
 def _flat_faces(lab: np.ndarray, steps: _Steps, grey: np.ndarray, kernel: np.ndarray,
