@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 import subprocess
 import sys
 
@@ -69,11 +70,14 @@ def test_every_description_is_resolved_by_lsp_to_a_denotation_holding_its_object
     assert described >= 8
 
 
-def test_generation_task_writes_table3(trained, small_corpus, gold_lexicon_path) -> None:  # type: ignore[no-untyped-def]
+def test_generation_task_writes_table3(trained, small_corpus, gold_lexicon_path, caplog) -> None:  # type: ignore[no-untyped-def]
     run, common = trained
     overrides = [*common, f"run_dir={run}", "task=generation",
                  f"data.gold_lexicon={gold_lexicon_path}"]  # fmt: skip
-    report = generation_task(_compose("evaluate", overrides))
+    with caplog.at_level(logging.INFO, logger="lsp_torch.evaluation.generation"):
+        report = generation_task(_compose("evaluate", overrides))
+    progress = [r.getMessage() for r in caplog.records if "held-out objects described" in r.getMessage()]
+    assert [m.split(":")[0] for m in progress] == ["fold 0 lsp_det", "fold 0 lsp", "fold 1 lsp_det", "fold 1 lsp"]
     assert set(report["table3"]) == {"lsp_det", "lsp", "incremental", "human"}
     for v in ("lsp_det", "lsp"):  # weights chosen per fold from the grid, on that fold's training scenes
         assert [t["fold"] for t in report["tuned"][v]] == [0, 1]

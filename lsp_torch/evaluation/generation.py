@@ -181,13 +181,19 @@ def generation_task(cfg: DictConfig) -> dict[str, Any]:
         train_tokens = [inst.tokens for inst in make_instances(corpus, fold.train, perceived, merge=False)]
         held_out = {inst.scene_id for inst in make_instances(corpus, fold.test, perceived)}
         for v in variants:
+            t0 = time.perf_counter()
             model, _ = load_fold_model(dirs[v], fold.index, cfg.solver.name, held_out)
             gen = fit_generator(model, train_tokens, settings)
             if tune is not None:
                 train_targets, _ = _objects(corpus, fold.train, False)
                 tuned.setdefault(v, []).append({"fold": fold.index,
                                                 **_tune(gen, train_targets, corpus, perceived, gold, tune)})
+                log.info("fold %d %s: ranking weights %s / %s chosen on %d training targets (%.0f s)", fold.index,
+                         v, gen.settings.lsp_weight, gen.settings.relation_weight, tuned[v][-1]["targets"],
+                         time.perf_counter() - t0)  # fmt: skip
             judged, listed, took = _generate(gen, v, fold.index, todo, corpus, perceived, gold, patterns)
+            log.info("fold %d %s: %d held-out objects described (%.0f s); fold %d of %d", fold.index, v, len(todo),
+                     sum(took), fold.index + 1, len(folds))  # fmt: skip
             rows[v] += judged
             descriptions += listed
             seconds += took
