@@ -223,11 +223,18 @@ def _junctions(foreground: np.ndarray, p: SegmentationParams) -> np.ndarray:
     straight or convex silhouette is at most 0.62 foreground (radius 7, 1 px inside); at a junction more
     (``junction_share``). A coloured neighbour is not part of it: a grey cone's lit halves stay linked where its
     base meets a red cube's."""
-    fore = foreground.astype(np.uint8)
+    out = np.zeros(foreground.shape, dtype=bool)
+    ys, xs = np.nonzero(foreground.any(axis=1))[0], np.nonzero(foreground.any(axis=0))[0]
+    if not len(ys):
+        return out
+    pad = p.junction_radius + p.edge_inset  # beyond the window there is no foreground: the same sums
+    win = (slice(max(ys[0] - pad, 0), ys[-1] + pad + 1), slice(max(xs[0] - pad, 0), xs[-1] + pad + 1))
+    fore = foreground[win].astype(np.uint8)
     inner = cv2.erode(fore, np.ones((p.edge_inset, p.edge_inset), np.uint8)).astype(bool)
     disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * p.junction_radius + 1,) * 2).astype(np.float32)
     share = cv2.filter2D(fore.astype(np.float32), -1, disc / disc.sum(), borderType=cv2.BORDER_CONSTANT)
-    return foreground & ~inner & (share > p.junction_share)
+    out[win] = foreground[win] & ~inner & (share > p.junction_share)
+    return out
 
 
 def _flat_faces(lab: np.ndarray, steps: _Steps, grey: np.ndarray, kernel: np.ndarray,
