@@ -45,7 +45,8 @@ params:
   # no edges, and its anti-aliased pixels linked the two regions. Rim pixels of the grey foreground at concave
   # turns of its silhouette bar growing: those whose disc of junction_radius is more than junction_share grey
   # foreground (a straight silhouette gives 0.54 / 0.62 at 0 / 1 px inside). Chosen on the occluded copy
-  # (synthetic) from {0.65, 0.7, 0.72, 0.75} x radius {5, 7, 9} with Stars2 flat held at 1.000; object recall /
+  # (synthetic) with Stars2 flat held at 1.000: shares {0.65, 0.7, 0.72, 0.75} x radius {5, 7, 9} with a first
+  # version that took the silhouette of all foreground, then 0.6-0.75 at radius 7 with this one; object recall /
   # precision there 0.913 / 0.958 -> 0.940 / 0.980 (0.929 / 0.978 at 0.7, 0.912 / 0.956 at 0.75; 0.6 bars
   # straight rims: Stars2 flat precision 0.71)
   junction_radius: 7     # px
