@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from lsp_torch.inference import build_structure, make_solver
 from lsp_torch.inference.ilp import ProblemKind
+from lsp_torch.inference.solve import box_bound
 from lsp_torch.semantics.graph import BoolKB, compile_graph, evaluate_choices
 from lsp_torch.semantics.notation import from_string
 
@@ -167,3 +168,28 @@ def test_property_lp_path_reaches_the_enumerated_optimum(text, reading, kind, sc
         assert not sol.feasible
     else:
         assert sol.feasible and sol.objective == pytest.approx(expected, abs=1e-5)
+
+
+@pytest.mark.parametrize("reading", ["literal", "relational", "soft"])
+def test_posed_bound_is_above_the_lp_bound_which_is_above_the_optimum(reading):
+    """The bound of a posed problem (no solve) may leave a candidate's LP unsolved only if it is a real bound;
+    a determiner's one referent must tighten it below the plain box bound somewhere (the loss of one wrong
+    referent, not of every segment), or it would prune nothing that the loss-augmented problems pose."""
+    rng = np.random.default_rng(7)
+    solver, tighter = make_solver("lp"), 0
+    for text in STATEMENTS:
+        graph = compile_graph(from_string(text))
+        for kind in ProblemKind:
+            s, cats, rels = build_structure(graph, 5, kind, reading)
+            for _ in range(5):
+                cs, rs = rng.normal(size=(len(cats), 5)), rng.normal(size=(len(rels), 5, 5))
+                gold = np.eye(5, dtype=bool)[rng.integers(5)]
+                posed = solver.pose(s, cs, rs, gold)
+                relaxed = solver.solve_relaxation(s, posed)
+                exact = solver.complete(s, relaxed)
+                assert not posed.solved and relaxed.solved
+                assert posed.bound >= relaxed.bound - 1e-7 and relaxed.bound >= exact.objective - 1e-7, (text, kind)
+                plain = box_bound(s, posed.c, posed.b_eq, posed.const, rows=[])
+                assert plain >= posed.bound - 1e-9
+                tighter += int(kind is ProblemKind.LOSS and plain > posed.bound + 1.0)
+    assert tighter > 0

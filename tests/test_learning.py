@@ -172,6 +172,38 @@ def test_a_candidate_is_left_at_its_lp_bound_only_when_the_bound_cannot_win():
     assert checked >= 3
 
 
+def test_deciding_best_bound_first_gives_the_answer_of_solving_every_candidate():
+    """Candidates left at their box or LP bound change nothing: the winner and its total are those of solving
+    every candidate exactly (ties to the earlier one), for every problem kind; and some LPs are never solved."""
+    scenes, instances = _world(3)
+    model = _model(instances, scenes, "lsp_det")
+    texts = ["the red ball left of the blue cube", "the blue cube", "the red ball", "a red ball", "blue cube",
+             "the ball left of a cube", "red cube"]  # fmt: skip
+    cands = [model.candidates(tokenize(t), 1)[0] for t in texts]
+    C, R, E = len(model.grounding.cat_index), len(model.grounding.rel_index), 6
+    rng = np.random.default_rng(1)
+    unrelaxed = 0
+    for trial in range(60):
+        kind = (ProblemKind.LOSS, ProblemKind.GOLD, ProblemKind.PREDICT)[trial % 3]
+        cat, rel = rng.normal(size=(C, E)), rng.normal(size=(R, E, E))
+        gold = None if kind is ProblemKind.PREDICT else np.eye(E, dtype=bool)[rng.integers(E)]
+        pscores = rng.normal(scale=(0.1, 1.0, 3.0)[trial % 3], size=len(cands))
+        totals = []
+        for cand, p in zip(cands, pscores, strict=True):
+            s, cats, rels = model.structure(cand.graph, E, kind)
+            cs, rs = model.slot_scores(cats, rels, cat, rel)
+            sol = model.solver.solve(s, cs, rs, gold)
+            totals.append(p + sol.objective - _free_value(cs, rs) if sol.feasible else -np.inf)
+        stats = InferenceStats()
+        d = model.decide(cands, pscores, cat, rel, kind, gold, stats)
+        want = int(np.argmax(totals))
+        assert d is not None and d.total == pytest.approx(totals[want], abs=1e-6), trial
+        assert d.candidate.parse is cands[want].parse, (trial, totals)
+        assert stats.solves + stats.pruned == len(cands)
+        unrelaxed += stats.unrelaxed
+    assert unrelaxed > 0
+
+
 def test_dropping_compiled_structures_changes_nothing(monkeypatch):
     """Structures evicted from the model's bounded cache are rebuilt; training sees the same answers."""
     scenes, instances = _world(8)

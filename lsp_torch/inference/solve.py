@@ -31,7 +31,8 @@ from scipy.optimize import Bounds, LinearConstraint, milp
 
 from lsp_torch.inference.ilp import LPStructure, ProblemKind
 
-__all__ = ["Solution", "Relaxation", "Solver", "SOLVERS", "make_solver", "canonical", "with_referent", "bounded_lp"]
+__all__ = ["Solution", "Relaxation", "Solver", "SOLVERS", "make_solver", "canonical", "with_referent", "bounded_lp",
+           "box_bound"]
 
 INTEGRALITY_TOL = 1e-4
 FEASIBILITY_TOL = 1e-6
@@ -73,19 +74,59 @@ class Solution:
 
 @dataclass
 class Relaxation:
-    """A problem's LP relaxation as ``Solver.relax`` solved it: cost, equality right-hand side, the loss's
-    constant, the LP answer (None: infeasible) and the time taken."""
+    """A problem's LP relaxation, posed (``Solver.pose``) or solved (``Solver.relax``): cost, equality
+    right-hand side, the loss's constant, the LP answer (None: infeasible or not solved yet), the time taken,
+    the best the objective could reach within the variables' bounds alone, and whether the LP was solved."""
 
     c: np.ndarray
     b_eq: np.ndarray
     const: float
     x: np.ndarray | None
     seconds: float
+    box: float = float("inf")
+    solved: bool = True
 
     @property
     def bound(self) -> float:
-        """An upper bound on the maximised ILP objective (−inf when even the relaxation is infeasible)."""
+        """An upper bound on the maximised ILP objective: the LP optimum once solved (−inf when even the
+        relaxation is infeasible), before that the box bound."""
+        if not self.solved:
+            return self.box
         return float("-inf") if self.x is None else float(-(self.c @ self.x)) + self.const
+
+
+def box_bound(s: LPStructure, c: np.ndarray, b_eq: np.ndarray, const: float = 0.0,
+               rows: list[tuple[int, np.ndarray]] | None = None) -> float:  # fmt: skip
+    """A bound on ``max −c·x + const`` that no constraint can raise, at no solve's cost: each variable at its
+    better bound, except that the variables of an equality row ``Σ x = 1`` (a determiner's one referent) share
+    one unit, so together they gain at most their best one (``rows``: those rows; the structure's by default)."""
+    gain = np.zeros_like(c)
+    np.negative(c * s.ub, out=gain, where=c < 0)
+    np.negative(c * s.lb, out=gain, where=c > 0)
+    total = float(gain.sum()) + const
+    for row, vars_ in _unit_rows(s) if rows is None else rows:
+        if b_eq[row] == 1.0:
+            total += float(np.max(-c[vars_])) - float(gain[vars_].sum())
+        elif b_eq[row] == 0.0:
+            total -= float(gain[vars_].sum())
+    return total
+
+
+def _unit_rows(s: LPStructure) -> list[tuple[int, np.ndarray]]:
+    """Equality rows ``Σ_{j∈S} x_j = b`` over 0/1-bounded variables with unit coefficients, pairwise disjoint
+    (the first of overlapping rows kept): (row, S). Kept in the structure's cache."""
+    got = s.cache.get("unit_rows")
+    if got is None:
+        got, taken = [], np.zeros(s.num_vars, dtype=bool)
+        a = s.A_eq.tocsr()
+        for row in range(a.shape[0]):
+            vars_, coef = a.indices[a.indptr[row]:a.indptr[row + 1]], a.data[a.indptr[row]:a.indptr[row + 1]]
+            if (len(vars_) and (coef == 1.0).all() and not taken[vars_].any()
+                    and (s.lb[vars_] == 0).all() and (s.ub[vars_] == 1).all()):  # fmt: skip
+                got.append((row, vars_.copy()))
+                taken[vars_] = True
+        s.cache["unit_rows"] = got
+    return got
 
 
 def _feasible(s: LPStructure, x: np.ndarray, b_eq: np.ndarray) -> bool:
@@ -124,6 +165,17 @@ class Solver:
     ) -> Relaxation:
         """The LP relaxation of ``solve``'s problem: its ``bound`` is at least the ILP's optimum, so a caller
         comparing several problems can leave unsolved those whose bound cannot win (``complete`` the rest)."""
+        return self.solve_relaxation(s, self.pose(s, cat_scores, rel_scores, gold))
+
+    def pose(
+        self,
+        s: LPStructure,
+        cat_scores: np.ndarray,
+        rel_scores: np.ndarray,
+        gold: np.ndarray | None = None,
+    ) -> Relaxation:
+        """``relax``'s problem set up but not solved: its ``bound`` is the box bound, so a caller comparing
+        several problems can leave even the LP unsolved where that bound cannot win (``solve_relaxation``)."""
         if s.kind is not ProblemKind.PREDICT and gold is None:
             raise ValueError(f"a {s.kind.value} problem needs the gold denotation")
         if gold is not None and gold.shape != (s.num_entities,):
@@ -132,12 +184,21 @@ class Solver:
         c = s.objective(cat_scores, rel_scores, gold)
         b_eq = s.rhs_eq(gold)
         const = float(gold.sum()) if s.kind is ProblemKind.LOSS and gold is not None else 0.0
-        x = self._lp(s, c, b_eq)
-        return Relaxation(c, b_eq, const, x, time.perf_counter() - t0)
+        box = box_bound(s, c, b_eq, const)
+        return Relaxation(c, b_eq, const, None, time.perf_counter() - t0, box, solved=False)
+
+    def solve_relaxation(self, s: LPStructure, r: Relaxation) -> Relaxation:
+        """``r`` with its LP solved (itself when it was)."""
+        if r.solved:
+            return r
+        t0 = time.perf_counter()
+        x = self._lp(s, r.c, r.b_eq)
+        return replace(r, x=x, solved=True, seconds=r.seconds + time.perf_counter() - t0)
 
     def complete(self, s: LPStructure, r: Relaxation) -> Solution:
-        """The exact 0/1 optimum from its relaxation ``r``: the rounded LP answer where it is one, else a vertex
-        re-solve, else the branch and bound."""
+        """The exact 0/1 optimum from its relaxation ``r`` (solved first if only posed): the rounded LP answer
+        where it is one, else a vertex re-solve, else the branch and bound."""
+        r = self.solve_relaxation(s, r)
         t0 = time.perf_counter() - r.seconds
         c, b_eq, const, x = r.c, r.b_eq, r.const, r.x
         if x is None:

@@ -6,6 +6,7 @@ section VII-B does, optionally restricted to denotations of exactly one object.
 
 from __future__ import annotations
 
+import heapq
 from collections import OrderedDict
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -14,7 +15,7 @@ import numpy as np
 import torch
 
 from lsp_torch.inference.ilp import LPStructure, ProblemKind, build_structure, structure_key
-from lsp_torch.inference.solve import Solution, Solver, bounded_lp, make_solver, with_referent
+from lsp_torch.inference.solve import Solution, Solver, bounded_lp, box_bound, make_solver, with_referent
 from lsp_torch.learning.knowledge_loss import KnowledgeLoss
 from lsp_torch.learning.modules import Grounding, ParseScorer
 from lsp_torch.learning.normalizer import FeatureNormalizer
@@ -67,7 +68,8 @@ class InferenceStats:
     relaxed: int = 0  # decisions whose presuppositions no parse could meet, so they were dropped
     no_parse: int = 0  # training instances with no candidate parse
     gold_infeasible: int = 0  # training instances no candidate can explain
-    pruned: int = 0  # candidates left at their LP relaxation: its bound showed they could not be the best
+    pruned: int = 0  # candidates not made exact: their LP or box bound showed they could not be the best
+    unrelaxed: int = 0  # of those, the ones whose box bound alone did (their LP never solved)
 
     def count(self, sol: Solution) -> None:
         self.solves += 1
@@ -115,11 +117,6 @@ class Decision:
 #: Relative margin by which a candidate's LP bound must fall short of the best exact total to be left unsolved
 #: (the LP optimum is an interior point's, good to ~1e-8).
 PRUNE_TOL = 1e-6
-
-
-def _by_bound(option: tuple) -> tuple[float, int]:
-    """Highest LP bound first, candidate order among equal bounds."""
-    return (-option[0], option[1])
 
 
 def _free_value(cat_slots: np.ndarray, rel_slots: np.ndarray) -> float:
@@ -261,19 +258,33 @@ class LSPModel:
                 const = 0.0
                 if knowledge is not None:
                     cs, rs, const = knowledge.adjust(cats, rels, cs, rs)
-                r = self.solver.relax(s, cs, rs, gold)
+                r = self.solver.pose(s, cs, rs, gold)
                 offset = (float(pscore), _free_value(cs, rs), const)
-                options.append((offset[0] + r.bound - offset[1] + offset[2], i, cand, graph, s, cats, rels, offset, r))
-            # The exact solves in order of their LP bounds; a candidate whose bound is below the best total found
-            # cannot win, so its relaxation is never made exact (the fallbacks of large scenes mostly live there).
+                options.append([offset[0] + r.bound - offset[1] + offset[2], i, cand, graph, s, cats, rels, offset, r])
+            # Best bound first: a posed candidate is relaxed when its box bound comes up, a relaxed one made exact
+            # when its LP bound does. Once the best total found beats every bound left, the rest cannot win: their
+            # LPs are never solved, or never made exact (the fallbacks of large scenes mostly live there). Each
+            # candidate's exact total is a function of its problem alone, so the answer is the one solving all of
+            # them would give (ties to the earlier candidate).
             best: Decision | None = None
             best_i = len(candidates)
-            for bound, i, cand, graph, s, cats, rels, (pscore, free, const), r in sorted(options, key=_by_bound):
-                if best is not None and r.x is not None and bound < best.total - PRUNE_TOL * max(1.0, abs(best.total)):
-                    if stats is not None:
-                        stats.pruned += 1
-                        stats.solve_seconds += r.seconds
-                    continue
+            heapq.heapify(queue := [(-o[0], o[1], o) for o in options])
+            while queue:
+                _, i, option = heapq.heappop(queue)
+                bound, _, cand, graph, s, cats, rels, (pscore, free, const), r = option
+                if best is not None and bound < best.total - PRUNE_TOL * max(1.0, abs(best.total)):
+                    if stats is not None:  # every bound left is lower still
+                        for o in [option] + [q[2] for q in queue]:
+                            stats.pruned += 1
+                            stats.unrelaxed += int(not o[-1].solved)
+                            stats.solve_seconds += o[-1].seconds
+                    break
+                if not r.solved:
+                    option[-1] = r = self.solver.solve_relaxation(s, r)
+                    if r.x is not None:
+                        option[0] = pscore + r.bound - free + const
+                        heapq.heappush(queue, (-option[0], i, option))
+                        continue
                 sol = self.solver.complete(s, r)
                 if stats is not None:
                     stats.count(sol)
@@ -316,13 +327,19 @@ class LSPModel:
                 cs, rs = self.slot_scores(cats, rels, cat_np, rel_np)
                 c, b_eq = s.objective(cs, rs, None), s.rhs_eq(None)
                 offset = float(pscore) - _free_value(cs, rs)
-                lp = bounded_lp(s, c, b_eq)
-                if lp is not None:
-                    problems.append((offset - float(c @ lp), offset, s, c, b_eq))
+                problems.append((-(offset + box_bound(s, c, b_eq)), len(problems), False, offset, s, c, b_eq))
+            # Highest bound first, the LP solved only when a parse's box bound comes up (as in ``decide``).
+            heapq.heapify(problems)
             totals = np.full(E, -np.inf)
-            for bound, offset, s, c, b_eq in sorted(problems, key=lambda p: -p[0]):
-                if bound <= self._reach(totals, within):
+            while problems:
+                neg_bound, i, solved, offset, s, c, b_eq = heapq.heappop(problems)
+                if -neg_bound <= self._reach(totals, within):
                     break  # no later parse can change the best two or enter the band
+                if not solved:
+                    lp = bounded_lp(s, c, b_eq)
+                    if lp is not None:
+                        heapq.heappush(problems, (-(offset - float(c @ lp)), i, True, offset, s, c, b_eq))
+                    continue
                 for e in range(E):
                     need = max(totals[e], self._reach(totals, within))  # what this parse must beat for e
                     x = with_referent(s, c, b_eq, e, offset - need if np.isfinite(need) else None)

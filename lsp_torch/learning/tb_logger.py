@@ -28,6 +28,7 @@ SCALARS = {
     "gold_infeasible": "inference/gold_infeasible",
     "solve_seconds": "inference/solve_seconds",
     "pruned": "inference/candidates_pruned",
+    "unrelaxed": "inference/candidates_unrelaxed",
     "epoch_seconds": "time/epoch_seconds",
     "peak_rss_mb": "resources/peak_rss_mb",
 }

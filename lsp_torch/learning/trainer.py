@@ -347,6 +347,7 @@ class Trainer:
                 "solve_seconds": stats.solve_seconds,
                 "solves": float(stats.solves),
                 "pruned": float(stats.pruned),
+                "unrelaxed": float(stats.unrelaxed),
             }
             if s.eval_every and ((epoch + 1) % s.eval_every == 0 or epoch + 1 == s.epochs):
                 metrics |= self._evaluate(epoch, train, features, held_out)
