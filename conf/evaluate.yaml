@@ -19,6 +19,7 @@ report_path: null  # JSON report; relative paths are taken from where the comman
 split: scene       # task=denotation: held-out scene groups, or participant
 folds: 5
 n_jobs: 2
+torch_threads: 1   # intra-op threads a process (as in train.yaml)
 run_dir: null      # task=denotation|generation: trained runs, one folder per model variant (trained first when missing)
 
 hydra:

@@ -19,6 +19,7 @@ split: scene      # scene: held-out scene groups (honest on GRE3D3); participant
 folds: 5
 fold_subset: null # e.g. [0] to train one fold
 n_jobs: 2         # folds trained in parallel processes (set 1 inside sweeps that already run jobs in parallel)
+torch_threads: 1  # intra-op threads a process: a scene's tensors are small (1 thread: 3x faster classifier scores than 2 on this machine)
 run_dir: null     # where checkpoints, TensorBoard logs and metrics go; default: Hydra's run folder
 
 hydra:

@@ -122,6 +122,7 @@ def validate_train_cfg(cfg: DictConfig) -> None:
     _checked(cfg, "seed", int, 0)
     _checked(cfg, "folds", int, 2)
     _checked(cfg, "n_jobs", int, 1)
+    _checked(cfg, "torch_threads", int, 1)
     _checked(cfg, "split", str, choices=SPLITS)
     _checked(cfg, "solver.name", str, choices=tuple(sorted(SOLVERS)))
     for key in ("trainer.epochs", "trainer.batch_size", "trainer.reparse_every", "parser.beam", "model.k_train",

@@ -52,6 +52,12 @@ def seed_everything(seed: int) -> None:
     torch.manual_seed(seed)
 
 
+def set_threads(cfg: DictConfig) -> None:
+    """This process's intra-op threads (``torch_threads``): a scene's tensors are small, so one thread beats
+    several (3x on a scene's classifier scores), and fold processes share the cores."""
+    torch.set_num_threads(int(cfg.get("torch_threads", 1)))
+
+
 def model_settings(cfg: DictConfig) -> ModelSettings:
     return settings_from(ModelSettings, cfg.model, cfg.parser)
 
@@ -196,7 +202,7 @@ def _fold_job(cfg: DictConfig, index: int, out: Path, parent: int, tokens: dict[
     watch_parent(parent)
     remember_tokens(tokens)
     logging.basicConfig(level=logging.INFO, format="[%(asctime)s][%(name)s][%(levelname)s] - %(message)s")
-    torch.set_num_threads(1)  # one core per fold process: the tensors are small, and the processes share the CPU
+    set_threads(cfg)
     seed_everything(int(cfg.seed))
     corpus, perceived, folds = prepare(cfg)
     return train_fold(cfg, corpus, perceived, folds[index], out)[2]
@@ -205,6 +211,7 @@ def _fold_job(cfg: DictConfig, index: int, out: Path, parent: int, tokens: dict[
 def train(cfg: DictConfig, run_dir: str | Path | None = None) -> dict[str, Any]:
     """Cross-validate the configured model; returns held-out metrics (``METRIC`` is the headline)."""
     validate_train_cfg(cfg)
+    set_threads(cfg)
     seed_everything(int(cfg.seed))
     out = resolve_path(run_dir or cfg.run_dir or ".")
     with WriterLock(out):

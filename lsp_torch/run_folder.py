@@ -31,7 +31,8 @@ __all__ = ["RunFolderError", "WriterLock", "flatten", "fingerprint", "first_diff
 FINGERPRINT_FILE = "fingerprint.json"
 LOCK_FILE = ".writer.lock"
 #: Keys that do not change what a fold learns or reports: where files go, progress, processes, logging.
-NOT_DECIDING = ("run_dir", "n_jobs", "fold_subset", "paths", "logger", "trainer.progress", "trainer.resume",
+NOT_DECIDING = ("run_dir", "n_jobs", "torch_threads", "fold_subset", "paths", "logger", "trainer.progress",
+                "trainer.resume",
                 "trainer.eval_every",  # per-epoch curves only: the fold's model and its final report are the same
                 "trainer.retrain",  # the name trainer.overwrite had before run folders were checked
                 "trainer.overwrite", "data.generator.workers", "hparams_search", "experiment")  # fmt: skip

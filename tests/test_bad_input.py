@@ -111,6 +111,7 @@ CONFIG_CASES = [
     ("trainer.optimizer=lbfgs", r"trainer\.optimizer='lbfgs': must be one of sgd, adagrad, adam"),
     ("folds=1", r"folds=1: must be an integer >= 2"),
     ("n_jobs=0", r"n_jobs=0: must be an integer >= 1"),
+    ("torch_threads=0", r"torch_threads=0: must be an integer >= 1"),
     ("split=speaker", r"split='speaker': must be one of scene, participant"),
     ("fold_subset=[7]", r"fold_subset=\[7\]: must list fold indices between 0 and 4"),
     ("parser.beam=0", r"parser\.beam=0: must be an integer >= 1"),

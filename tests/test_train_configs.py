@@ -5,6 +5,7 @@ import json
 import shutil
 
 import pytest
+import torch
 from hydra import compose, initialize_config_dir
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
@@ -113,8 +114,10 @@ def test_other_solvers_run_a_fast_epoch(solver, small_corpus, tmp_path):
     cfg = _cfg([f"solver={solver}", "trainer=fast", "folds=2", "fold_subset=[0]", *on_corpus(small_corpus),
                 "logger=none", f"paths.cache_dir={tmp_path / 'cache'}", "model.k_train=2",
                 "model.k_test=2"])  # fmt: skip
+    torch.set_num_threads(2)
     m = train(cfg, tmp_path / "run")
     assert m["accuracy"] == assert_consistent(tmp_path / "run")["accuracy"] and m["examples"] == 24
+    assert torch.get_num_threads() == 1  # torch_threads, in the training process too (not only fold workers)
 
 
 def test_tensorboard_events_hold_scalars_text_images_and_hparams(small_corpus, tmp_path):
@@ -125,7 +128,8 @@ def test_tensorboard_events_hold_scalars_text_images_and_hparams(small_corpus, t
     fold.Reload()
     tags = fold.Tags()
     for tag in ("loss/hinge", "accuracy/train", "accuracy/heldout", "inference/lp_integral_rate",
-                "inference/presupposition_relaxed", "inference/solve_seconds", "resources/peak_rss_mb"):  # fmt: skip
+                "inference/presupposition_relaxed", "inference/solve_seconds", "inference/candidates_unrelaxed",
+                "resources/peak_rss_mb"):  # fmt: skip
         assert tag in tags["scalars"], tag
     assert fold.Scalars("resources/peak_rss_mb")[-1].value > 50  # torch alone holds more than 50 MB
     assert tags["images"] and any("parses" in t for t in tags["tensors"])

@@ -12,6 +12,7 @@ from lsp_torch.errors import ConfigError
 from lsp_torch.evaluation.oracle import oracle_check
 from lsp_torch.evaluation.perception_report import perception_report
 from lsp_torch.evaluation.seeds import over_seeds
+from lsp_torch.experiment import set_threads
 
 __all__ = ["TASKS", "run_task"]
 
@@ -69,6 +70,7 @@ def run_task(cfg: DictConfig) -> dict:
     name = cfg.task.name
     if name not in TASKS:
         raise ConfigError(f"task={name!r}: unknown; known: {', '.join(sorted(TASKS))}")
+    set_threads(cfg)
     if cfg.get("seeds"):
         return over_seeds(cfg, TASKS[name])
     return TASKS[name](cfg)
