@@ -168,7 +168,7 @@ class LSPModel:
         for table in (lexicon.entries, lexicon.by_lemma):
             for entries in table.values():
                 for e in entries:
-                    names.add(f"lex:{e.id}")
+                    names.add(e.lex_feature)
                     names.add(entry_type(e))
         return sorted(names)
 

@@ -106,14 +106,14 @@ def _by_category(items: list[_Item]) -> dict[str, _Group]:
 
 def entry_type(entry: LexEntry) -> str:
     """The feature shared by all entries of one kind (POS source and category), e.g. ``type:NOUN:N/N``."""
-    return f"type:{entry.source}:{entry.category}"
+    return entry.type_feature
 
 
 def _walk(item: _Item, feats: Counter, skipped: list[int], entries: list[LexEntry]) -> str:
     if item.kind == "lex":
         assert item.entry is not None
-        feats[f"lex:{item.entry.id}"] += 1
-        feats[entry_type(item.entry)] += 1
+        feats[item.entry.lex_feature] += 1
+        feats[item.entry.type_feature] += 1
         entries.append(item.entry)
         return f"[{item.entry.word} := {item.category}]"
     if item.kind == "skip":
@@ -176,7 +176,7 @@ class ChartParser:
             _MEANINGS.clear()
         for i, tok in enumerate(tokens):
             items = [
-                _Item(e.category, e.term, w.get(f"lex:{e.id}", 0.0) + w.get(entry_type(e), 0.0), "lex", entry=e,
+                _Item(e.category, e.term, w.get(e.lex_feature, 0.0) + w.get(e.type_feature, 0.0), "lex", entry=e,
                       span=(i, i + 1))
                 for e in self.lexicon.lookup(tok)
             ]  # fmt: skip

@@ -80,6 +80,16 @@ class LexEntry:
     def id(self) -> str:
         return f"{self.word} := {self.category} : {self.term}"
 
+    @cached_property
+    def lex_feature(self) -> str:
+        """The parse feature of this entry (``lex:<id>``), built once: every parse of every epoch reads it."""
+        return f"lex:{self.id}"
+
+    @cached_property
+    def type_feature(self) -> str:
+        """The feature shared by all entries of one kind (POS source and category), e.g. ``type:NOUN:N/N``."""
+        return f"type:{self.source}:{self.category}"
+
 
 def _cat_entries(w: str, modifiers: Sequence[str]) -> list[tuple[str, str]]:
     templates = {
