@@ -48,8 +48,9 @@ SOLVERS = ("lp", "naive", "highs")
 PARTS = {
     "chart parsing": [("semantics/chart.py", "parse")],
     "classifier scores and backward": [("learning/model.py", "scene_scores"), ("torch/_tensor.py", "backward")],
-    "LP building": [("inference/ilp.py", "build_structure")],
-    "solving": [("inference/solve.py", "solve"), ("inference/solve.py", "canonical")],
+    "LP building": [("inference/ilp.py", "build_structure"), ("inference/solve.py", "pose")],
+    "solving": [("inference/solve.py", "solve_relaxation"), ("inference/solve.py", "complete"),
+                ("inference/solve.py", "canonical")],
 }
 
 
