@@ -278,11 +278,6 @@ class ChartParser:
                 if a + 1 < len(lefts):
                     push(heap, (-(lefts[a + 1].score + bonus), prefix, lpos[a + 1], 0, cube, a + 1, 0))
                 term = left.term
-                if skip_at < 0:
-                    item = left
-                else:
-                    item = _Item(cat, term, -neg, "skip", children=(left,), skipped=tokens[skip_at],
-                                 span=(skip_at, skip_at + 1))  # fmt: skip
             else:
                 right = rights[b]
                 if b == 0 and a + 1 < len(lefts):
@@ -296,13 +291,19 @@ class ChartParser:
                 if term is None:
                     term = rule.meaning(left.category, left.term, right.category, right.term)
                     memo[mkey] = term
-                item = _Item(cat, term, -neg, rule.name, children=(left, right), span=span)
             key = (ctext, term)
             if key in seen:
                 continue
             seen.add(key)
             if keep is not None and rule is not None and not keep(cat, term):
                 continue
+            if rights is not None:  # items are built only once they are kept
+                item = _Item(cat, term, -neg, rule.name, children=(left, right), span=span)
+            elif skip_at < 0:
+                item = left
+            else:
+                item = _Item(cat, term, -neg, "skip", children=(left,), skipped=tokens[skip_at],
+                             span=(skip_at, skip_at + 1))  # fmt: skip
             per_category[ctext] = per_category.get(ctext, 0) + 1
             out.append(item)
             if ctext == "N" and ("NP", term) not in seen and per_category.get("NP", 0) < beam:

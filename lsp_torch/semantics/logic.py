@@ -340,8 +340,13 @@ def atom_parts(t: Term) -> tuple[Pred, tuple[Term, ...]] | None:
 
 
 def normalize(t: Term) -> Term:
-    """Beta-normal form with conjuncts sorted: a canonical form for comparing meanings."""
-    return _sort(simplify(t), ())
+    """Beta-normal form with conjuncts sorted: a canonical form for comparing meanings (cached on the term, as
+    ``simplify``'s normal form is: a chart's root meanings recur in every re-parse)."""
+    got = t.__dict__.get("_canon")
+    if got is None:
+        got = _sort(simplify(t), ())
+        object.__setattr__(t, "_canon", got)
+    return got
 
 
 def _sort(t: Term, env: tuple[str, ...]) -> Term:
