@@ -198,6 +198,7 @@ def _iou(a: np.ndarray, b: np.ndarray) -> float:
     "layout, n",
     [
         ("can on a box", 2), ("mug on a book", 2), ("box on a book", 2),  # stacks of one colour
+        ("mug on a small box", 2), ("can on a small box", 2),  # the support's top mostly hidden by what stands on it
         ("can beside a box", 2),  # touching in the image, of one colour, the taller one behind
         ("bottle", 1), ("bowl", 1), ("box", 1),  # a neck on a body, a bowl's floor: one object each
     ],
@@ -212,6 +213,10 @@ def test_same_coloured_objects_are_split_where_one_stands_on_or_beside_another(l
                                   _obj("o1", "mug", 0.0, 0.35, "green", support=book, size="small")],
         "box on a book": lambda: [book := _obj("o0", "book", 0.0, 0.35, "blue"),
                                   _obj("o1", "box", 0.0, 0.35, "blue", support=book, size="small")],
+        "mug on a small box": lambda: [box := _obj("o0", "box", 0.0, 0.45, "orange", size="small"),
+                                       _obj("o1", "mug", 0.0, 0.45, "orange", support=box, size="small")],
+        "can on a small box": lambda: [box := _obj("o0", "box", -0.1, 0.5, "green", size="small"),
+                                       _obj("o1", "can", -0.1, 0.5, "green", support=box, size="small")],
         "can beside a box": lambda: [_obj("o0", "box", -0.03, 0.30, "yellow", size="small"),
                                      _obj("o1", "can", 0.04, 0.36, "yellow")],
         "bottle": lambda: [_obj("o0", "bottle", 0.0, 0.35, "purple")],

@@ -72,8 +72,11 @@ depth:
   # or beside it (its points outside the face's footprint follow it down). Fitted on the synthetic RGB-D
   # renders with same-coloured stacks (data.generator.scene.same_colour_stacks=1.0 stack_share=1.0, seed 0)
   face_bin: 0.004       # m; height band of a face
-  face_min_px: 100      # px; a face smaller than this supports nothing
-  face_peak: 4.0        # a face holds this many times the pixels of the part's median height band
+  # face_min_px and face_peak refitted in session 17 on generator seed 0 alone (grid face_peak {1.5, 2, 2.5,
+  # 3, 4} x face_min_px {40, 60, 80, 100}; 100 / 4.0 before): a small support's top, mostly hidden by what
+  # stands on it, holds 70-135 px, 2-4x a band. Seed 1's misses were read while diagnosing; seed 2 is the test
+  face_min_px: 60       # px; a face smaller than this supports nothing
+  face_peak: 2.0        # a face holds this many times the pixels of the part's median height band
   face_degrees: 25.0    # a face's normals lie within this of the table's up axis
   stack_inside: 0.5     # share of what rises above the face that stands over its footprint, for a stack
   stack_min_width: 0.035  # m; narrower upper parts stay with what they stand on (a bottle's neck on its body)

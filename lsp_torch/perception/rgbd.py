@@ -43,8 +43,8 @@ class DepthParams:
     touch_px: int = 5  # px; the square that regions are grown by when testing that two parts touch in the image
     behind_overlap: float = 0.7  # share of the narrower part's width two parts share when one stands behind the other
     face_bin: float = 0.004  # metres; height band of a horizontal face (a support's top) within a part
-    face_min_px: int = 100  # px; a face smaller than this supports nothing
-    face_peak: float = 4.0  # a face holds this many times the pixels of the part's median height band
+    face_min_px: int = 60  # px; a face smaller than this supports nothing
+    face_peak: float = 2.0  # a face holds this many times the pixels of the part's median height band
     stack_inside: float = 0.5  # share of what rises above a face that stands over its footprint: a stack
     stack_min_width: float = 0.035  # metres; narrower upper parts stay with their support (a bottle's neck)
     face_degrees: float = 25.0  # a face's normals are within this of the table's up axis
