@@ -172,3 +172,17 @@ def test_property_lazy_cells_equal_exhaustive_ranking(weights, beam, text):
 def _property_lexicon() -> Lexicon:
     return induce_lexicon(["the small green ball on top of the blue cube", "a red cube to the left of the big ball",
                            "green cube"])  # fmt: skip
+
+
+def test_an_adjective_before_a_relation_noun_names_the_relation():
+    """"on the right side of" is right-rel (Stars2's people's phrasing; "right" is tagged ADJ, "side" NOUN), and
+    an adjective before a plain noun still only describes it."""
+    text = "the cone on the right side of the red cube"
+    lex = induce_lexicon([text], "lsp_det")
+    toks = tokenize(text)
+    assert [t.pos for t in toks][4:6] == ["ADJ", "NOUN"]
+    parses = ChartParser(lex, beam=50).parse(toks, {"skip": -1.0}, k=200)
+    terms = {str(p.term) for p in parses}
+    assert "λx.the{x|∃y.cone(x) ∧ right-rel(x,y) ∧ the{y|red(y) ∧ cube(y)}}" in terms
+    plain = ChartParser(induce_lexicon(["the small cube"], "lsp_det")).parse(tokenize("the small cube"), {}, k=50)
+    assert all("-rel" not in str(p.term) for p in plain)

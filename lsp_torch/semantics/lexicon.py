@@ -19,7 +19,8 @@ learned parse weights and teaches "cube" to fire on balls. The meanings are the 
 POS        entries
 =========  =====================================================================================
 NOUN       ``N : λx.w(x)``, ``N/N : λf.λx.w(x) ∧ f(x)``, ``N\\N : λf.λx.f(x) ∧ w(x)``, relation
-ADJ        ``N/N : λf.λx.w(x) ∧ f(x)``, ``N : λx.w(x)``
+ADJ        ``N/N : λf.λx.w(x) ∧ f(x)``, ``N : λx.w(x)``, and the relation it names before a relation word,
+           ``((N\\N)/NP)/((N\\N)/NP) : λr.λf.λg.λx.∃y.g(x) ∧ w-rel(x,y) ∧ f(y)`` ("on the right side of")
 ADV        ``N/N``, ``N\\N`` (as for nouns), relation
 ADP, VERB  relation ``(N\\N)/NP : λf.λg.λx.∃y.g(x) ∧ w-rel(x,y) ∧ f(y)``
 ADP        also the identities of complex prepositions (below)
@@ -64,6 +65,8 @@ NOUN_CATEGORIES = ("N", "N/N", "N\\N")
 _REL = "<e,t>,<<e,t>,<e,t>>"
 RELATION_IDENTITY = ("((N\\N)/NP)/((N\\N)/NP)", f"λr:<{_REL}>.r")
 MODIFIER_IDENTITY = ("(N\\N)/(N\\N)", "λm:<<e,t>,<e,t>>.m")
+#: An adjective before a relation word names the relation ("on the right side of": right-rel, "side" is light)
+RELATION_NAMING = "((N\\N)/NP)/((N\\N)/NP)"
 PHRASE_IDENTITY = ("NP/NP", "λf.f")
 
 
@@ -107,6 +110,10 @@ def relation_name(lemma: str) -> str:
 
 def _rel_entry(w: str) -> tuple[str, str]:
     return ("(N\\N)/NP", f"λf.λg.λx.∃y.g(x) ∧ {w}{RELATION_SUFFIX}(x,y) ∧ f(y)")
+
+
+def _naming_entry(w: str) -> tuple[str, str]:
+    return (RELATION_NAMING, f"λr:<{_REL}>.λf.λg.λx.∃y.g(x) ∧ {w}{RELATION_SUFFIX}(x,y) ∧ f(y)")
 
 
 @dataclass
@@ -171,6 +178,8 @@ class Lexicon:
             cat_modes, relation = list(self.noun_categories), True
         elif pos == "ADJ":
             cat_modes = ["N/N", "N"]
+            self.add(word, lemma, *_naming_entry(name), pos)
+            self.relations.add(relation_name(lemma))
         elif pos == "ADV":
             cat_modes, relation = ["N/N", "N\\N"], True
         elif pos in RELATION_TAGS:
