@@ -113,16 +113,22 @@ def test_bad_gold_shape_is_named():
 
 
 @pytest.mark.parametrize("reading", ["literal", "relational"])
-@pytest.mark.parametrize("search_work", [None, 0])
-def test_branch_and_bound_matches_the_mip_solver_on_fractional_relaxations(reading, search_work, monkeypatch):
+@pytest.mark.parametrize("search_work, mip_nodes", [(None, None), (0, None), (0, 0)])
+def test_branch_and_bound_matches_the_mip_solver_on_fractional_relaxations(reading, search_work, mip_nodes,
+                                                                           monkeypatch):  # fmt: skip
     """The exact fallback of the LP path, on the problems where it is needed: those whose LP optimum is not
     integral (found by solving the relaxation with HiGHS and keeping the fractional ones); with no work for the
-    depth-first search, HiGHS's MIP solver must answer the same."""
+    depth-first search, HiGHS's MIP solver without presolve must answer the same, and with no nodes for that
+    either, its second try with presolve."""
     from lsp_torch.inference import solve
     from lsp_torch.inference.solve import _branch_and_bound, _milp_scipy
 
     if search_work is not None:
         monkeypatch.setattr(solve, "BNB_MAX_WORK", search_work)
+    if mip_nodes is not None:
+        monkeypatch.setattr(solve, "MIP_MAX_NODES", mip_nodes)
+        second_tries = []
+        monkeypatch.setattr(solve, "_milp_scipy", lambda *a: second_tries.append(1) or _milp_scipy(*a))
     rng = np.random.default_rng(7)
     highs = make_solver("highs")
     fractional = 0
@@ -145,6 +151,8 @@ def test_branch_and_bound_matches_the_mip_solver_on_fractional_relaxations(readi
                     assert c @ exact == pytest.approx(c @ reference, abs=1e-6)
                     assert np.all((exact == 0) | (exact == 1))
     assert fractional >= 3, "no fractional relaxations were drawn: the test would prove nothing"
+    if mip_nodes is not None:
+        assert len(second_tries) >= fractional, "the second try was never taken"
 
 
 @settings(max_examples=30, deadline=None, derandomize=True)

@@ -240,12 +240,20 @@ class Solver:
 def _milp(s: LPStructure, c: np.ndarray, b_eq: np.ndarray, lb: np.ndarray | None = None,
           ub: np.ndarray | None = None) -> np.ndarray | None:  # fmt: skip
     """The exact ILP (within bounds ``lb``, ``ub``; the structure's own by default) by HiGHS's branch and
-    bound, on a model kept per structure (costs and bounds changed)."""
+    bound, on a model kept per structure (costs and bounds changed).
+
+    Without presolve and with no relative gap: on these problems HiGHS's presolve is most of a MIP solve (on 50
+    captured from Stars2 training, median 0.58 s with it, 0.15 s without, all closed at the root), but a few
+    problems take far longer without it, so a solve that needs more than ``MIP_MAX_NODES`` nodes is done again
+    with presolve (a node count, not seconds: the answer must not depend on the machine's load)."""
     fresh = "milp_model" not in s.cache
     h = _cached_highs(s, "milp_model")
     cols = np.arange(s.num_vars, dtype=np.int32)
     if fresh:
         h.changeColsIntegrality(s.num_vars, cols, np.full(s.num_vars, highspy.HighsVarType.kInteger))
+        h.setOptionValue("presolve", "off")
+        h.setOptionValue("mip_rel_gap", 0.0)
+        h.setOptionValue("mip_max_nodes", MIP_MAX_NODES)
     lb = s.lb.astype(np.float64) if lb is None else lb
     ub = s.ub.astype(np.float64) if ub is None else ub
     h.changeColsBounds(s.num_vars, cols, lb, ub)
@@ -319,6 +327,8 @@ def _cached_highs(s: LPStructure, name: str) -> highspy.Highs:
 
 
 BNB_MAX_NODES = 500
+#: Nodes of HiGHS's MIP search without presolve before the problem is solved again with it (``_milp``).
+MIP_MAX_NODES = 10
 #: Work (nodes times variables) of depth-first search before HiGHS's MIP solver takes over: on large relaxations
 #: (hundreds of relation pairs, ~1 ms a node at ~1000 variables) its cuts usually close the problem at the root
 #: faster than more nodes would. Counted in work, not seconds, so that which solver answers (and so which of
@@ -381,14 +391,15 @@ def _branch_and_bound(s: LPStructure, c: np.ndarray, b_eq: np.ndarray, lb0: np.n
 
 def _milp_scipy(s: LPStructure, c: np.ndarray, b_eq: np.ndarray, lb: np.ndarray | None = None,
                 ub: np.ndarray | None = None) -> np.ndarray | None:  # fmt: skip
-    """The same through scipy.optimize.milp (a new model per call): the reference in tests."""
+    """The same through scipy.optimize.milp (a new model per call, with presolve): the reference in tests, and
+    ``_milp``'s second try."""
     cons = []
     if s.A_ub.shape[0]:
         cons.append(LinearConstraint(s.A_ub, -np.inf, s.b_ub))
     if s.A_eq.shape[0]:
         cons.append(LinearConstraint(s.A_eq, b_eq, b_eq))
     bounds = Bounds(s.lb if lb is None else lb, s.ub if ub is None else ub)
-    res = milp(c, integrality=np.ones(s.num_vars), bounds=bounds, constraints=cons)
+    res = milp(c, integrality=np.ones(s.num_vars), bounds=bounds, constraints=cons, options={"mip_rel_gap": 0.0})
     return np.round(res.x) if res.status == 0 and res.x is not None else None
 
 
