@@ -38,7 +38,7 @@ run-gre3d3: setup
 
 # RGB segmentation on the synthetic hard cases, RGB only (80 scenes each; a report per case in $(OUT)/hard/)
 perception-hard: setup
-	for case in synthetic_rgb synthetic_rgb_stacks synthetic_rgb_grey synthetic_rgb_occluded; do \
+	for case in synthetic_rgb synthetic_rgb_stacks synthetic_rgb_grey synthetic_rgb_occluded synthetic_rgb_gre3d synthetic_rgb_stars2; do \
 	  $(PY) evaluate.py task=perception data=$$case data.generator.scenes=80 report_path=$(OUT)/hard/$$case.json || exit 1; \
 	done
 	$(PY) -m lsp_torch.synthetic.occluded --corpus ../shared/data/stars2 --out .cache/stars2_occluded

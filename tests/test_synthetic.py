@@ -201,6 +201,7 @@ def _iou(a: np.ndarray, b: np.ndarray) -> float:
         ("mug on a small box", 2), ("can on a small box", 2),  # the support's top mostly hidden by what stands on it
         ("can beside a box", 2),  # touching in the image, of one colour, the taller one behind
         ("bottle", 1), ("bowl", 1), ("box", 1),  # a neck on a body, a bowl's floor: one object each
+        ("ball on a cube", 2), ("ball", 1), ("cone", 1),  # GRE3D3's and Stars2's shapes
     ],
 )  # fmt: skip
 def test_same_coloured_objects_are_split_where_one_stands_on_or_beside_another(layout: str, n: int) -> None:
@@ -222,12 +223,46 @@ def test_same_coloured_objects_are_split_where_one_stands_on_or_beside_another(l
         "bottle": lambda: [_obj("o0", "bottle", 0.0, 0.35, "purple")],
         "bowl": lambda: [_obj("o0", "bowl", 0.0, 0.35, "orange")],
         "box": lambda: [_obj("o0", "box", 0.0, 0.35, "orange")],
+        "ball on a cube": lambda: [cube := _obj("o0", "cube", 0.0, 0.35, "red"),
+                                   _obj("o1", "ball", 0.0, 0.35, "red", support=cube, size="small")],
+        "cone beside a cube": lambda: [_obj("o0", "cube", -0.03, 0.32, "blue", size="small"),
+                                       _obj("o1", "cone", 0.04, 0.38, "blue")],
+        "ball": lambda: [_obj("o0", "ball", 0.0, 0.35, "green")],
+        "cone": lambda: [_obj("o0", "cone", 0.0, 0.35, "yellow")],
     }[layout]()
     shot, cam = _hand_scene(objects)
     segs, _ = segment_rgbd(shot.rgb[:, :, ::-1].copy(), shot.depth_mm, cam.intrinsics())
     assert len(segs) == n
     for i in range(n):
         assert max(_iou(s.mask, shot.instance == i) for s in segs) >= 0.8, objects[i].category
+
+
+def test_balls_and_cones_are_hit_where_their_surfaces_are() -> None:
+    """Rays against the sphere and the cone: the distance and normal of the first hit, and misses beside them."""
+    from lsp_torch.synthetic.shapes import intersect
+
+    ball, _ = object_primitives("ball", 1.0)
+    cone, (r, h, _) = object_primitives("cone", 1.0)
+    down = np.array([[0.0, -1.0, 0.0], [0.0, -1.0, 0.0]])
+    hit = intersect(ball, np.array([[0.0, 1.0, 0.0], [0.2, 1.0, 0.0]]), down, np.zeros(3), 0.0)
+    assert hit.t[0] == pytest.approx(1.0 - 0.10) and np.isinf(hit.t[1])  # the top of a 5 cm ball; a miss
+    assert np.allclose(hit.normal[0], (0.0, 1.0, 0.0))
+    hit = intersect(cone, np.array([[0.0, 1.0, 0.0]]), down[:1], np.zeros(3), 0.0)
+    assert hit.t[0] == pytest.approx(1.0 - h)  # its apex
+    side = intersect(cone, np.array([[-1.0, h / 2, 0.0], [-1.0, h + 0.01, 0.0]]), np.array([[1.0, 0.0, 0.0]] * 2),
+                     np.zeros(3), 0.0)  # fmt: skip
+    assert side.t[0] == pytest.approx(1.0 - r / 2) and np.isinf(side.t[1])  # half way up, half the radius; above it
+    assert side.normal[0, 0] < 0 < side.normal[0, 1]  # facing the ray and tilted up
+
+
+def test_shape_corpora_stack_only_their_own_categories() -> None:
+    """``data=synthetic_rgb_gre3d``'s categories are balls and cubes: whatever is stacked is one of them, on a cube."""
+    from lsp_torch.synthetic.scenes import SceneSettings, sample_layout
+
+    s = SceneSettings(categories=("ball", "cube"), stack_share=1.0)
+    objs = [o for i in range(30) for o in sample_layout(np.random.default_rng(i), s).objects]
+    stacked = [o for o in objs if o.support is not None]
+    assert {o.category for o in objs} == {"ball", "cube"} and len(stacked) >= 20
 
 
 def _visible_box(mask: np.ndarray) -> tuple[int, int, int, int]:

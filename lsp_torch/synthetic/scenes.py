@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from lsp_torch.synthetic.shapes import CATEGORY_SHAPES, Primitive, object_primitives
+from lsp_torch.synthetic.shapes import DEFAULT_CATEGORIES, Primitive, object_primitives
 
 __all__ = ["SceneSettings", "PlacedObject", "Layout", "sample_layout", "make_pencil", "relations", "COLORS",
            "RELATIONS"]
@@ -30,15 +30,15 @@ COLORS: dict[str, tuple[float, float, float]] = {
 }
 DEFAULT_COLORS = ("red", "green", "blue", "yellow", "orange", "purple")
 RELATIONS = ("on-top-of", "left-of", "right-of", "in-front-of", "behind", "next-to")
-SUPPORTS = ("book", "box")  # what things can be stacked on
-STACKABLE = ("mug", "book", "can", "bowl", "box")
+SUPPORTS = ("book", "box", "cube")  # what things can be stacked on
+STACKABLE = ("mug", "book", "can", "bowl", "box", "ball", "cube", "cone")  # of them, those among the scene's
 
 
 @dataclass(frozen=True)
 class SceneSettings:
     """What a scene may hold (``conf/data/synthetic.yaml``, ``generator.scene``)."""
 
-    categories: tuple[str, ...] = tuple(CATEGORY_SHAPES)
+    categories: tuple[str, ...] = DEFAULT_CATEGORIES
     colors: tuple[str, ...] = DEFAULT_COLORS
     sizes: dict[str, float] = field(default_factory=lambda: {"small": 0.68, "large": 1.0})
     min_objects: int = 3
@@ -100,7 +100,7 @@ def _footprint_gap(a: PlacedObject, b: PlacedObject) -> float:
 def _make(rng: np.random.Generator, s: SceneSettings, category: str, color: str, size: str) -> PlacedObject:
     scale = s.sizes[size] * rng.uniform(0.95, 1.05)
     prims, (hx, h, hz) = object_primitives(category, scale)
-    yaw = float(rng.uniform(-0.6, 0.6)) if category in ("mug", "book", "box") else 0.0
+    yaw = float(rng.uniform(-0.6, 0.6)) if category in ("mug", "book", "box", "cube") else 0.0
     if category == "mug":
         yaw += float(rng.choice([0.0, np.pi]))  # handle to the right or to the left
     hx2, hz2 = _yawed_half(hx, hz, yaw) if category != "mug" else (hx, hx)
@@ -122,10 +122,11 @@ def sample_layout(rng: np.random.Generator, s: SceneSettings) -> Layout:
                 placed.append(obj)
                 break
     supports = [p for p in placed if p.category in SUPPORTS]
-    if supports and rng.random() < s.stack_share:
+    stackable = [c for c in STACKABLE if c in s.categories]
+    if supports and stackable and rng.random() < s.stack_share:
         base = supports[int(rng.integers(len(supports)))]
         for _attempt in range(20):
-            top = _make(rng, s, str(rng.choice(STACKABLE)), str(rng.choice(s.colors)), "small")
+            top = _make(rng, s, str(rng.choice(stackable)), str(rng.choice(s.colors)), "small")
             same = s.same_colour_stacks > 0 and rng.random() < s.same_colour_stacks  # no draw when off: corpora stay
             if same:
                 top.color = base.color

@@ -2,7 +2,8 @@
 
 Every object stands on its support with its local origin at the centre of its base and is turned about the
 vertical axis by ``yaw``. Rays are intersected in the object's local frame: a box by slabs, a cylinder by its
-side and top cap, a bowl as the lower half of a hollow sphere (outside seen from the side, inside from above).
+side and top cap, a bowl as the lower half of a hollow sphere (outside seen from the side, inside from above), a
+sphere whole, and a cone by its side (its base stands on the support and is never seen).
 """
 
 from __future__ import annotations
@@ -11,14 +12,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Primitive", "Hit", "intersect", "object_primitives", "CATEGORY_SHAPES"]
+__all__ = ["Primitive", "Hit", "intersect", "object_primitives", "CATEGORY_SHAPES", "DEFAULT_CATEGORIES"]
 
 INF = np.inf
 
 
 @dataclass(frozen=True)
 class Primitive:
-    """``kind`` is box (``size`` = half extents), cylinder (radius, height) or bowl (radius); ``offset`` is the
+    """``kind`` is box (``size`` = half extents), cylinder (radius, height), bowl (radius), sphere (radius) or
+    cone (base radius, height); ``offset`` is the
     local position of its base centre; ``shade`` darkens its top (the inside of a mug, a bottle's cap)."""
 
     kind: str
@@ -98,7 +100,40 @@ def _bowl(o: np.ndarray, d: np.ndarray, size: tuple[float, ...], p: Primitive) -
     return Hit(t, normal, np.where(inner, 0.8, 1.0))
 
 
-_INTERSECT = {"box": _box, "cylinder": _cylinder, "bowl": _bowl}
+def _sphere(o: np.ndarray, d: np.ndarray, size: tuple[float, ...], p: Primitive) -> Hit:
+    (r,) = size
+    oc = o - np.array([0.0, r, 0.0])
+    b = (oc * d).sum(1) / (d * d).sum(1)
+    c = ((oc * oc).sum(1) - r * r) / (d * d).sum(1)
+    disc = b * b - c
+    t = -b - np.sqrt(np.clip(disc, 0, None))
+    t = np.where((disc >= 0) & (t > 1e-6), t, INF)
+    normal = (oc + np.where(np.isfinite(t), t, 0.0)[:, None] * d) / r
+    return Hit(t, normal, np.ones(len(o)))
+
+
+def _cone(o: np.ndarray, d: np.ndarray, size: tuple[float, ...], p: Primitive) -> Hit:
+    r, h = size
+    k2 = (r / h) ** 2
+    below_apex = h - o[:, 1]  # x² + z² = k² (h - y)² on the side
+    a = d[:, 0] ** 2 + d[:, 2] ** 2 - k2 * d[:, 1] ** 2
+    b = 2 * (o[:, 0] * d[:, 0] + o[:, 2] * d[:, 2] + k2 * below_apex * d[:, 1])
+    c = o[:, 0] ** 2 + o[:, 2] ** 2 - k2 * below_apex**2
+    disc = b * b - 4 * a * c
+    t = np.full(len(o), INF)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sq = np.sqrt(np.clip(disc, 0, None))
+        for root in ((-b - sq) / (2 * a), (-b + sq) / (2 * a)):
+            y = o[:, 1] + root * d[:, 1]
+            ok = (disc >= 0) & (root > 1e-6) & (y >= 0) & (y <= h) & (root < t)
+            t = np.where(ok, root, t)
+    pts = o + np.where(np.isfinite(t), t, 0.0)[:, None] * d
+    normal = np.stack([pts[:, 0], k2 * (h - pts[:, 1]), pts[:, 2]], 1)
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
+    return Hit(t, normal, np.ones(len(o)))
+
+
+_INTERSECT = {"box": _box, "cylinder": _cylinder, "bowl": _bowl, "sphere": _sphere, "cone": _cone}
 
 
 def intersect(prims: list[Primitive], origin: np.ndarray, dirs: np.ndarray, position: np.ndarray,
@@ -128,7 +163,13 @@ CATEGORY_SHAPES: dict[str, dict[str, float]] = {
     "can": {"radius": 0.034, "height": 0.125},
     "box": {"width": 0.13, "depth": 0.11, "height": 0.11},
     "bottle": {"radius": 0.037, "height": 0.25},
+    # GRE3D3's balls and cubes, Stars2's cones: not in the default palette (data=synthetic_rgb_gre3d, _stars2)
+    "ball": {"radius": 0.05},
+    "cube": {"width": 0.10},
+    "cone": {"radius": 0.05, "height": 0.12},
 }
+#: The default corpus' categories (the ones above them are added by data configs).
+DEFAULT_CATEGORIES = ("mug", "book", "bowl", "can", "box", "bottle")
 
 
 def object_primitives(category: str, scale: float) -> tuple[list[Primitive], tuple[float, float, float]]:
@@ -152,4 +193,13 @@ def object_primitives(category: str, scale: float) -> tuple[list[Primitive], tup
         body, neck = 0.62 * h, 0.38 * h
         neck_prim = Primitive("cylinder", (0.36 * r, neck), (0.0, body, 0.0), 0.5)
         return [Primitive("cylinder", (r, body)), neck_prim], (r, h, r)
+    if category == "ball":
+        r = s["radius"] * scale
+        return [Primitive("sphere", (r,))], (r, 2 * r, r)
+    if category == "cube":
+        half = s["width"] * scale / 2
+        return [Primitive("box", (half, half, half))], (half, 2 * half, half)
+    if category == "cone":
+        r, h = s["radius"] * scale, s["height"] * scale
+        return [Primitive("cone", (r, h))], (r, h, r)
     raise ValueError(f"unknown object category {category!r}; known: {sorted(CATEGORY_SHAPES)}")

@@ -33,6 +33,7 @@ ASR_CONFUSIONS: dict[str, tuple[str, ...]] = {
     "box": ("books", "fox"), "bottle": ("model", "bother"), "red": ("bread", "read"), "green": ("grin", "queen"),
     "blue": ("glue",), "yellow": ("hello",), "orange": ("arrange",), "purple": ("people",), "the": ("a", "uh"),
     "on": ("in", "and"), "small": ("smile",), "large": ("charge",), "next": ("text",), "behind": ("find",),
+    "ball": ("bowl", "call"), "cube": ("tube",), "cone": ("phone", "cold"),
 }  # fmt: skip
 
 
