@@ -201,7 +201,7 @@ def _iou(a: np.ndarray, b: np.ndarray) -> float:
         ("mug on a small box", 2), ("can on a small box", 2),  # the support's top mostly hidden by what stands on it
         ("can beside a box", 2),  # touching in the image, of one colour, the taller one behind
         ("bottle", 1), ("bowl", 1), ("box", 1),  # a neck on a body, a bowl's floor: one object each
-        ("ball on a cube", 2), ("ball", 1), ("cone", 1),  # GRE3D3's and Stars2's shapes
+        ("ball on a cube", 2), ("cone beside a cube", 2), ("ball", 1), ("cone", 1),  # GRE3D3's and Stars2's shapes
     ],
 )  # fmt: skip
 def test_same_coloured_objects_are_split_where_one_stands_on_or_beside_another(layout: str, n: int) -> None:

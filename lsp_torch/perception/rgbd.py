@@ -278,7 +278,7 @@ def _stacked_on_face(mask: np.ndarray, local: np.ndarray, up: np.ndarray, p: Dep
         if over_face[above].mean() < p.stack_inside:  # not standing on the face: beside it, or around it
             if _in_hull(xz[above], xz[face].mean(0, keepdims=True))[0]:
                 continue  # walls around the face
-            above = above | (~above & ~over_face & _in_hull(xz[above], xz))
+            above = above | ~over_face
         width = np.percentile(xz[above], 98, axis=0) - np.percentile(xz[above], 2, axis=0)
         if width.max() < p.stack_min_width or (~above).sum() < p.face_min_px:
             continue
