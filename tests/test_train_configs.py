@@ -217,6 +217,7 @@ def test_a_variant_trained_for_an_evaluation_gets_every_setting_it_was_given():
     assert variant.trainer.resume is False  # how a run is carried out is the variant's own
     plain = _variant_cfg(_evaluate(["data=gre3d3"]), "lsp")
     assert plain.features.mask_relations is False and plain.segmentation.params.color_step == 18
+    assert plain.n_jobs == 2 and _variant_cfg(_evaluate(["data=gre3d3", "n_jobs=1"]), "lsp").n_jobs == 1  # in a sweep
 
 
 def _evaluate(overrides: list[str]):  # type: ignore[no-untyped-def]
