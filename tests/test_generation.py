@@ -70,6 +70,36 @@ def test_every_description_is_resolved_by_lsp_to_a_denotation_holding_its_object
     assert described >= 8
 
 
+def test_a_target_no_noun_phrase_picks_out_alone_is_still_described_by_a_relation(trained, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """Where LSP resolves none of a target's noun phrases to it (picture 04f of Stars2), the relational
+    descriptions built on its best phrases are still tried, and the one returned resolves to the target."""
+    from lsp_torch.generation.search import Generator
+
+    run, common = trained
+    corpus, perceived, folds = prepare(_compose("train", common))
+    model, blob = load_fold_model(run / "lsp_det", folds[0].index)
+    tokens = [i.tokens for i in make_instances(corpus, folds[0].train, perceived, merge=False)]
+    gen = fit_generator(model, tokens, GenerationSettings(mode="relational"))
+    found = [(sid, seg, d) for sid in blob["test_scenes"] for seg in range(perceived[sid].features.num_segments)
+             if (d := gen.describe(perceived[sid].features, seg)) is not None and d.relational]  # fmt: skip
+    assert found
+    phrases = Generator._segment_phrases
+    described = 0
+    for sid, seg, _ in found:
+        def blind(self, scene, seg=seg):  # type: ignore[no-untyped-def]
+            contains, unique, guesses = phrases(self, scene)
+            return {**contains, seg: []}, {**unique, seg: None}, {**guesses, seg: contains[seg]}
+
+        monkeypatch.setattr(Generator, "_segment_phrases", blind)
+        d = gen.describe(perceived[sid].features, seg)
+        monkeypatch.setattr(Generator, "_segment_phrases", phrases)
+        if d is not None:
+            described += 1
+            assert d.relational and d.denotation[seg], (sid, seg, d.text)
+    # not every one: without the target's unique phrase a landmark's own relational descriptions lose an option
+    assert described >= 0.8 * len(found), (described, len(found))
+
+
 def test_generation_task_writes_table3(trained, small_corpus, gold_lexicon_path, caplog) -> None:  # type: ignore[no-untyped-def]
     run, common = trained
     overrides = [*common, f"run_dir={run}", "task=generation",

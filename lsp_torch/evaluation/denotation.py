@@ -46,9 +46,9 @@ NOT_SHARED = ("trainer.resume", "trainer.overwrite")
 
 def _variant_cfg(cfg: DictConfig, variant: str, by_generator: bool = False) -> DictConfig:
     """The training config of one model variant, sharing data, split, seed, the processes and threads it may
-    use, and every setting of the trainer, segmentation, features and parser with ``cfg`` (``task.train_overrides`` come last). The corpus is named by
-    its folder, or with ``by_generator`` a generated corpus by its generator settings, as a ``train.py`` run
-    names it."""
+    use, and every setting of the trainer, segmentation, features and parser with ``cfg``
+    (``task.train_overrides`` come last). The corpus is named by its folder, or with ``by_generator`` a
+    generated corpus by its generator settings, as a ``train.py`` run names it."""
     overrides = [f"model={variant}", f"split={cfg.split}", f"seed={cfg.seed}", f"folds={cfg.folds}",
                  f"segmentation={cfg.segmentation.mode}", f"data={cfg.data.name}",
                  f"paths.cache_dir={resolve_path(cfg.paths.cache_dir)}", f"solver={cfg.solver.name}",

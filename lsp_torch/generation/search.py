@@ -190,9 +190,10 @@ class Generator:
         mean_other = (r[:, off].sum(axis=1) - r[:, a, b]) / (off.sum() - 1)
         return float((r[:, a, b] - mean_other).mean())
 
-    def _segment_phrases(self, scene: _Scene) -> tuple[dict[int, list], dict[int, tuple | None]]:
-        """Per segment: the best phrases (LM plus weighted evidence) that LSP resolves to it, and the best one
-        whose whole denotation is that segment alone."""
+    def _segment_phrases(self, scene: _Scene) -> tuple[dict[int, list], dict[int, tuple | None], dict[int, list]]:
+        """Per segment: the best phrases (LM plus weighted evidence) that LSP resolves to it, the best one
+        whose whole denotation is that segment alone, and, where none holds it, the best phrases unchecked (a
+        target no noun phrase picks out alone may still be picked out by a relation to a landmark)."""
         E = scene.num_segments
         s = self.settings
         fires = {p: scene.fires(p) for _, preds in self._phrases for p in preds}
@@ -200,6 +201,7 @@ class Generator:
         evidence = np.stack([self._word_evidence(scene, preds) for _, preds in self._phrases])  # [P, E]
         contains: dict[int, list] = {e: [] for e in range(E)}
         unique: dict[int, tuple | None] = {e: None for e in range(E)}
+        guesses: dict[int, list] = {e: [] for e in range(E)}
         for e in range(E):
             order = np.argsort(-(lm + s.lsp_weight * evidence[:, e]), kind="stable")
             checks = 0
@@ -227,7 +229,9 @@ class Generator:
                     if (one is not None and one[e]) or (whole is not None and whole[e]):
                         contains[e].append(words)
                         break
-        return contains, unique
+            if not contains[e]:
+                guesses[e] = [self._phrases[i][0] for i in order[: s.phrases_per_segment]]
+        return contains, unique, guesses
 
     def _landmark_options(self, scene: _Scene, e: int, contains: dict, unique: dict, depth: int) -> list:
         """Descriptions of a landmark: its unique phrase and its most probable ones (the ranking weighs a
@@ -294,7 +298,9 @@ class Generator:
         if not self._phrases:
             return None  # no noun seen often enough to describe anything with (a model that has just started)
         scene = _Scene(self.model, self.vocab, features)
-        contains, unique = self._segment_phrases(scene)
+        contains, unique, guesses = self._segment_phrases(scene)
+        if not contains[target]:  # only a description as a whole, checked below, can pick the target out
+            contains = {**contains, target: guesses[target]}
         if features.num_segments < 2 and self.settings.mode == "relational":
             relational = False  # nothing to relate to
         else:
