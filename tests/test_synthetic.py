@@ -260,9 +260,19 @@ def test_shape_corpora_stack_only_their_own_categories() -> None:
     from lsp_torch.synthetic.scenes import SceneSettings, sample_layout
 
     s = SceneSettings(categories=("ball", "cube"), stack_share=1.0)
-    objs = [o for i in range(30) for o in sample_layout(np.random.default_rng(i), s).objects]
-    stacked = [o for o in objs if o.support is not None]
-    assert {o.category for o in objs} == {"ball", "cube"} and len(stacked) >= 20
+    layouts = [sample_layout(np.random.default_rng(i), s).objects for i in range(30)]
+    pairs = [(o, {b.id: b for b in objs}[o.support]) for objs in layouts for o in objs if o.support is not None]
+    assert {o.category for objs in layouts for o in objs} == {"ball", "cube"} and len(pairs) >= 20
+    assert {base.category for _, base in pairs} == {"cube"} and {top.category for top, _ in pairs} == {"ball", "cube"}
+    from omegaconf import OmegaConf
+
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        node = compose("train", overrides=["data=synthetic_rgb_stars2"]).data.generator
+    g = replace(GeneratorSettings.from_dict(OmegaConf.to_container(node, resolve=True)), scenes=2)
+    scene = generate_scene(g, 0)
+    assert scene["depth"] is None and scene["rows"]
+    assert {(o["type"], o["color"]) for o in scene["entry"]["objects"]} <= {
+        (t, c) for t in ("ball", "cube", "cone") for c in ("grey", "white")}
 
 
 def _visible_box(mask: np.ndarray) -> tuple[int, int, int, int]:
