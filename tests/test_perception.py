@@ -161,6 +161,35 @@ def test_hand_drawn_balls_on_and_behind_cubes_are_their_own_segments(case: str) 
         assert len(segment_rgb(img, SegmentationParams(junction_share=1.0))) == 1
 
 
+def _white_ball_on_white_table() -> tuple[np.ndarray, np.ndarray]:
+    """A white ball lit from the top left on a white table lit a little more towards the camera, with sensor
+    noise (sigma 3 grey levels): along part of the ball the shading passes through the table's grey with no
+    step; the picture and the ball's mask."""
+    h, w = 240, 320
+    yy, xx = np.mgrid[:h, :w]
+    img = 215 + 10 * yy / h
+    dx, dy = (xx - 160) / 30, (yy - 120) / 30
+    ball = dx**2 + dy**2 <= 1
+    light = np.array([-0.4, -0.6, 0.7]) / np.linalg.norm([-0.4, -0.6, 0.7])
+    cos = dx * light[0] + dy * light[1] + np.sqrt(np.clip(1 - dx**2 - dy**2, 0, 1)) * light[2]
+    img[ball] = (60 + 180 * np.clip(cos, 0, 1))[ball]
+    img = img + np.random.default_rng(0).normal(0, 3, img.shape)
+    return np.repeat(np.clip(img, 0, 255).round().astype(np.uint8)[..., None], 3, axis=2), ball
+
+
+def test_a_white_ball_on_a_white_table_is_found_whole() -> None:
+    """Region growing alone follows the ball's shading into the table and leaves only its dark side; the
+    table's smooth fit keeps the lit side out of the background."""
+    img, ball = _white_ball_on_white_table()
+    assert 200 < int((ball & (np.abs(img[..., 0].astype(float) - 220) < 8)).sum())  # ball pixels of the table's grey
+
+    def ious(params: SegmentationParams) -> list[float]:
+        return [float((s.mask & ball).sum() / (s.mask | ball).sum()) for s in segment_rgb(img, params)]
+
+    assert len(ious(SegmentationParams())) == 1 and ious(SegmentationParams())[0] >= 0.9
+    assert max(ious(SegmentationParams(background_tolerance=0.0)), default=0.0) < 0.5
+
+
 def test_each_pixels_largest_neighbour_step_matches_a_direct_count() -> None:
     """The shared neighbour steps that flat faces read: each pixel's largest squared Lab step to one of its four
     neighbours, none beyond the picture's edge."""

@@ -19,6 +19,14 @@ params:
   background_area: 0.02
   edge_band: 0.02
   edge_share: 0.01
+  # Region growing follows a gradual shading from a white table into a white ball: background pixels whose
+  # colour (raw and Gaussian-smoothed, sigma background_blur) strays more than background_tolerance Lab from a
+  # quadratic fit of their region's colour over the picture are not background. Fitted on the synthetic corpus
+  # data=synthetic_rgb_stars2 (generator seed 0, 80 scenes; tolerance 2, 3, 4, 5, 6, 8, 12: object recall 0.746,
+  # 0.781, 0.853, 0.859, 0.805, 0.754, 0.729; 0.582 off); GRE3D3, Stars2 flat, their copies and the other synthetic
+  # RGB cases give the same figures from 4 up. Generator seed 1 is the test
+  background_tolerance: 5.0
+  background_blur: 1.0
   grey_chroma: 8.0
   grey_opening: 5        # px; removes GRE3D3's wall lines and slivers (7 also works, 3 leaves lines)
   # Grey objects one behind another (no outline between them): flat faces (a cube's) grow apart from shaded

@@ -47,6 +47,8 @@ class SegmentationParams:
     background_area: float = 0.02  # min share of the picture a background region covers
     edge_band: float = 0.02  # width of the picture's edge band, as a share of its shorter side
     edge_share: float = 0.01  # min share of the edge band a background region covers
+    background_tolerance: float = 5.0  # Lab; background pixels this far from their region's smooth fit are not (0: off)
+    background_blur: float = 1.0  # px; Gaussian sigma of the smoothing before that comparison (sensor noise)
     grey_chroma: float = 8.0  # Lab chroma below which a region is grey (merges only with grey regions)
     grey_opening: int = 5  # px; opening of the grey foreground, which removes lines and wall slivers
     flat_step: float = 1.0  # Lab; grey pixels this close to all four neighbours form flat faces (0: off)
@@ -143,7 +145,41 @@ def background_mask(lab: np.ndarray, p: SegmentationParams, steps: _Steps | None
     large = p.background_area * h * w
     keep = [int(b) for b, n in zip(on_band.tolist(), n_band.tolist(), strict=True)
             if (area[b] >= large and n >= p.edge_share * band.sum()) or n >= 0.5 * area[b]]  # fmt: skip
-    return np.isin(labels, keep)
+    background = np.isin(labels, keep)
+    if p.background_tolerance > 0:
+        background &= ~_off_background(lab, labels, [b for b in keep if area[b] >= large], p)
+    return background
+
+
+def _off_background(lab: np.ndarray, labels: np.ndarray, regions: list[int], p: SegmentationParams) -> np.ndarray:
+    """Pixels of the large background regions whose smoothed colour strays more than ``background_tolerance``
+    Lab from a quadratic fit of their region's colour over the picture: region growing follows a gradual
+    shading from a white table into a white ball, the fit of the table does not."""
+    h, w = labels.shape
+    smooth = cv2.GaussianBlur(lab, (0, 0), p.background_blur) if p.background_blur > 0 else lab
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
+    yy, xx = yy / h - 0.5, xx / w - 0.5
+    basis = np.stack([np.ones_like(xx), xx, yy, xx * xx, xx * yy, yy * yy], axis=-1)
+    off = np.zeros((h, w), dtype=bool)
+    stride = max(1, int(np.sqrt(h * w / 20000)))  # a fit on about 20,000 pixels
+    for r in regions:
+        inside = labels == r
+        sample = np.zeros_like(inside)
+        sample[::stride, ::stride] = inside[::stride, ::stride]
+        a, b = basis[sample], smooth[sample]
+        keep = np.ones(len(a), dtype=bool)
+        for _ in range(3):  # refit without the pixels of objects the region grew into
+            coef, *_ = np.linalg.lstsq(a[keep], b[keep], rcond=None)
+            resid = np.linalg.norm(a @ coef - b, axis=1)
+            keep = resid < p.background_tolerance
+        fit = basis[inside] @ coef
+        # Both the smoothed and the raw colour stray: smoothing alone would spread an object's rim outwards.
+        off[inside] = ((np.linalg.norm(fit - smooth[inside], axis=1) > p.background_tolerance)
+                       & (np.linalg.norm(fit - lab[inside], axis=1) > p.background_tolerance))
+    if p.gap > 0:
+        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * p.gap + 1,) * 2)
+        off = cv2.morphologyEx(off.astype(np.uint8), cv2.MORPH_CLOSE, kernel).astype(bool)
+    return off
 
 
 def _regions(image_bgr: np.ndarray, p: SegmentationParams) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
