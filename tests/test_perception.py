@@ -190,6 +190,30 @@ def test_a_white_ball_on_a_white_table_is_found_whole() -> None:
     assert max(ious(SegmentationParams(background_tolerance=0.0)), default=0.0) < 0.5
 
 
+def _box_with_a_table_white_top() -> tuple[np.ndarray, tuple[int, int, int, int]]:
+    """A white box on a white table, with sensor noise: its front and side faces shaded, its top the table's
+    grey; the picture and the box's box."""
+    img = np.full((240, 320), 220, np.uint8)
+    x, y, s, d = 120, 90, 70, 23
+    front = np.array([[x, y + d], [x + s, y + d], [x + s, y + d + s], [x, y + d + s]])
+    top = np.array([[x, y + d], [x + d, y], [x + s + d, y], [x + s, y + d]])
+    side = np.array([[x + s, y + d], [x + s + d, y], [x + s + d, y + s], [x + s, y + d + s]])
+    for poly, g in ((front, 185), (top, 220), (side, 150)):
+        cv2.fillConvexPoly(img, poly, g, lineType=cv2.LINE_AA)
+    noisy = img + np.random.default_rng(0).normal(0, 3, img.shape)
+    picture = np.repeat(np.clip(noisy, 0, 255).round().astype(np.uint8)[..., None], 3, axis=2)
+    return picture, (x, y, s + d + 1, s + d + 1)
+
+
+def test_two_faces_of_a_box_whose_top_is_the_tables_white_are_one_segment() -> None:
+    """The hull of the two faces holds the unseen top, so the cover rule alone keeps them apart; the long
+    straight seam between them makes them one box."""
+    img, box = _box_with_a_table_white_top()
+    segs = segment_rgb(img)
+    assert len(segs) == 1 and iou(box, segs[0].box) >= 0.9, [s.box for s in segs]
+    assert len(segment_rgb(img, SegmentationParams(contact=0.0))) == 2
+
+
 def test_each_pixels_largest_neighbour_step_matches_a_direct_count() -> None:
     """The shared neighbour steps that flat faces read: each pixel's largest squared Lab step to one of its four
     neighbours, none beyond the picture's edge."""

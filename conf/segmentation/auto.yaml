@@ -59,6 +59,15 @@ params:
   # straight rims: Stars2 flat precision 0.71)
   junction_radius: 7     # px
   junction_share: 0.65   # 1.0: off
+  # Two regions meeting along a straight seam (its pixels' sd off their line <= contact_bend px) at least
+  # contact times the smaller region's side long merge from contact_cover up: two faces of a box whose top is
+  # table-white, a bottle's shaded neck and body. Fitted on the six synthetic RGB cases (make perception-hard,
+  # generator seed 0: contact {1.5, 2, 3, 4, 5} x contact_cover {0.8, 0.9} x contact_bend {1, 1.25, 1.5, 2, 3, off});
+  # a looser bend merges same-coloured stacks (synthetic_rgb_stacks recall 0.855 -> 0.827). GRE3D3, Stars2 flat and
+  # their copies give the same figures. Generator seed 1 is the test
+  contact: 3.0
+  contact_cover: 0.8
+  contact_bend: 1.5     # px
 # RGB-D scenes (a depth/ image and a camera): region growing over depth neighbours (section VI-A)
 depth:
   plane_tolerance: 0.008

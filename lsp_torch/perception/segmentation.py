@@ -13,7 +13,9 @@ three, each shaded differently and bounded by black outlines). Adjacent regions 
 are then merged greedily, most convex union first: a face group is accepted as one object while
 the convex hull of its pixels is almost entirely covered by foreground (other objects in front count as
 cover, so occluded objects still merge, while a small cube on a large one, or a cube in front of a cube of
-the same colour, leaves background inside the hull and stays apart). Boxes with aspect ratio beyond 1:10 and
+the same colour, leaves background inside the hull and stays apart). Two regions meeting along a straight seam that is
+long for their size merge from a lower cover: a box's faces meet along an edge, and its hull holds a face the
+camera does not tell from the table (the top of a white box on a white table). Boxes with aspect ratio beyond 1:10 and
 specks are dropped. ``oracle`` segmentation takes the annotated boxes instead, for ablations.
 """
 
@@ -61,6 +63,9 @@ class SegmentationParams:
     seam_step: float = 8.0  # Lab; shaded grey regions whose shading steps more than this at their seam stay apart
     junction_radius: int = 7  # px; the disc around a rim pixel that tells a concave silhouette from a straight one
     junction_share: float = 0.65  # rim pixels whose disc is more foreground than this bar growing (1: off)
+    contact: float = 3.0  # regions meeting along a straight seam this many times the smaller one's side long
+    contact_cover: float = 0.8  # merge from this cover up (0 contact: off)
+    contact_bend: float = 1.5  # px; sd of the seam's pixels off its line beyond which it is no straight edge
 
 
 @dataclass(frozen=True)
@@ -390,14 +395,34 @@ class _Crop:
 
     def meets(self, other: _Crop) -> bool:
         """Whether the two share a pixel."""
+        return self.shared(other) > 0
+
+    def shared(self, other: _Crop) -> int:
+        """How many pixels the two share."""
         y0, x0 = max(self.y0, other.y0), max(self.x0, other.x0)
         y1 = min(self.y0 + self.mask.shape[0], other.y0 + other.mask.shape[0])
         x1 = min(self.x0 + self.mask.shape[1], other.x0 + other.mask.shape[1])
         if y0 >= y1 or x0 >= x1:
-            return False
+            return 0
         a = self.mask[y0 - self.y0 : y1 - self.y0, x0 - self.x0 : x1 - self.x0]
         b = other.mask[y0 - other.y0 : y1 - other.y0, x0 - other.x0 : x1 - other.x0]
-        return bool((a & b).any())
+        return int((a & b).sum())
+
+
+def _edge_contact(a: _Crop, b: _Crop, kernel: np.ndarray, shape: tuple[int, ...], p: SegmentationParams) -> float:
+    """Length of the straight seam along which two regions meet, in units of the smaller one's side (0 when the
+    seam bends more than ``contact_bend`` px off its line): two faces of one box meet along an edge, a ball
+    meets what it stands on or leans against along an arc."""
+    grown = a.grown(kernel, shape)
+    seam = grown.full(shape) & b.full(shape)
+    ys, xs = np.nonzero(seam)
+    if len(ys) < 3:
+        return 0.0
+    pts = np.stack([xs, ys], axis=1).astype(np.float64)
+    spread = np.linalg.eigvalsh(np.cov(pts.T))
+    if np.sqrt(max(spread[0], 0.0)) > p.contact_bend:
+        return 0.0
+    return float(len(ys) / np.sqrt(min(a.mask.sum(), b.mask.sum())))
 
 
 def _adjacent(regions: dict[int, _Crop], kernel: np.ndarray, shape: tuple[int, ...]) -> dict[int, set[int]]:
@@ -436,6 +461,7 @@ def segment_rgb(image_bgr: np.ndarray, params: SegmentationParams | None = None)
     neighbours = _adjacent(regions, kernel, shape)
     cover_cache: dict[tuple[int, int], float] = {}
     seam_cache: dict[tuple[int, int], float] = {}
+    contact_cache: dict[tuple[int, int], float] = {}
 
     def shaded_grey(i: int) -> bool:  # grey and not a flat face: a ball or a cone on a grey page
         return seams and p.seam_step > 0 and not is_flat[i] and float(np.linalg.norm(chroma[i])) < p.grey_chroma
@@ -454,6 +480,11 @@ def segment_rgb(image_bgr: np.ndarray, params: SegmentationParams | None = None)
                 if (a, b) not in cover_cache:
                     cover_cache[(a, b)] = _hull_cover(regions[a].union(regions[b]), foreground)
                 score = cover_cache[(a, b)]
+                if p.contact > 0 and p.contact_cover <= score < p.cover:
+                    if (a, b) not in contact_cache:
+                        contact_cache[(a, b)] = _edge_contact(regions[a], regions[b], kernel, shape, p)
+                    if contact_cache[(a, b)] >= p.contact:
+                        score = p.cover  # faces along an edge: one object, a face hidden or table-white
                 if best is None or score > best[0]:
                     best = (score, a, b)
         if best is None or best[0] < p.cover:
@@ -469,6 +500,7 @@ def segment_rgb(image_bgr: np.ndarray, params: SegmentationParams | None = None)
         chroma[a] = mean_chroma(regions[a])
         cover_cache = {k: v for k, v in cover_cache.items() if a not in k and b not in k}
         seam_cache = {k: v for k, v in seam_cache.items() if a not in k and b not in k}
+        contact_cache = {k: v for k, v in contact_cache.items() if a not in k and b not in k}
     # Give each object back its black outline: dark pixels within the gap of its faces.
     dark = _channel_max(image_bgr) < 255 * max(p.value, 0.25)
     segments = []
