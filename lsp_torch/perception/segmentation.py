@@ -162,25 +162,31 @@ def _off_background(lab: np.ndarray, labels: np.ndarray, regions: list[int], p: 
     shading from a white table into a white ball, the fit of the table does not."""
     h, w = labels.shape
     smooth = cv2.GaussianBlur(lab, (0, 0), p.background_blur) if p.background_blur > 0 else lab
-    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
-    yy, xx = yy / h - 0.5, xx / w - 0.5
-    basis = np.stack([np.ones_like(xx), xx, yy, xx * xx, xx * yy, yy * yy], axis=-1)
+
+    def quadratic(ys: np.ndarray, xs: np.ndarray) -> np.ndarray:
+        y, x = ys.astype(np.float32) / h - 0.5, xs.astype(np.float32) / w - 0.5
+        return np.stack([np.ones_like(x), x, y, x * x, x * y, y * y], axis=1)
+
     off = np.zeros((h, w), dtype=bool)
-    stride = max(1, int(np.sqrt(h * w / 20000)))  # a fit on about 20,000 pixels
+    windows = ndimage.find_objects(labels + 1)
+    tol = p.background_tolerance**2
     for r in regions:
-        inside = labels == r
-        sample = np.zeros_like(inside)
-        sample[::stride, ::stride] = inside[::stride, ::stride]
-        a, b = basis[sample], smooth[sample]
+        win = windows[r]
+        inside = labels[win] == r
+        ys, xs = np.nonzero(inside)
+        ys, xs = ys + win[0].start, xs + win[1].start
+        k = max(1, len(ys) // 5000)  # the fit on about 5,000 of the region's pixels
+        a, b = quadratic(ys[::k], xs[::k]), smooth[ys[::k], xs[::k]]
         keep = np.ones(len(a), dtype=bool)
         for _ in range(3):  # refit without the pixels of objects the region grew into
-            coef, *_ = np.linalg.lstsq(a[keep], b[keep], rcond=None)
-            resid = np.linalg.norm(a @ coef - b, axis=1)
-            keep = resid < p.background_tolerance
-        fit = basis[inside] @ coef
+            coef = np.linalg.solve(a[keep].T @ a[keep] + 1e-6 * np.eye(6), a[keep].T @ b[keep])
+            keep = np.linalg.norm(a @ coef - b, axis=1) < p.background_tolerance
+        y = (np.arange(win[0].start, win[0].stop, dtype=np.float32) / h - 0.5)[:, None, None]
+        x = (np.arange(win[1].start, win[1].stop, dtype=np.float32) / w - 0.5)[None, :, None]
+        coef = coef.astype(np.float32)
+        fit = (coef[0] + y * coef[2] + y * y * coef[5]) + x * (coef[1] + y * coef[4] + x * coef[3])
         # Both the smoothed and the raw colour stray: smoothing alone would spread an object's rim outwards.
-        off[inside] = ((np.linalg.norm(fit - smooth[inside], axis=1) > p.background_tolerance)
-                       & (np.linalg.norm(fit - lab[inside], axis=1) > p.background_tolerance))
+        off[win] |= inside & (_square_distance(smooth[win], fit) > tol) & (_square_distance(lab[win], fit) > tol)
     if p.gap > 0:
         kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * p.gap + 1,) * 2)
         off = cv2.morphologyEx(off.astype(np.uint8), cv2.MORPH_CLOSE, kernel).astype(bool)
