@@ -10,6 +10,7 @@ exclusivity:         # mutual exclusivity of words never said of one object (lsp
   weight: 0.0        # 0: off, the paper's learner
   margin: 1.0
   min_count: 5       # uses (and noun-phrase heads) a word needs before it competes
+  warmup: 0          # epochs trained without the prior first
   tolerance: 0.05    # co-description share that makes two words compatible: set from the word statistics of the default synthetic corpus's training utterances, where the synonyms are known (cup/mug 0.14, big/large 0.11, little/small 0.14; box/mug 0.01), not from any result
   function_share: 0.2  # nouns followed by "of" (or tagged adjective) this often are parts of complex prepositions
 knowledge_loss: 0.0  # weight of disagreeing with the gold knowledge base in the loss (0: the root's denotation only, the paper's; lsp_torch/learning/knowledge_loss.py)

@@ -53,6 +53,7 @@ class ExclusivitySettings:
     min_count: int = 5
     tolerance: float = 0.05
     function_share: float = 0.2
+    warmup: int = 0  # epochs trained without the prior, so that a landmark's own word is learned first
 
 
 def _said_of(instances: Iterable[Instance], lexicon: Lexicon) -> tuple[list[Counter], Counter, dict[str, Counter]]:

@@ -331,7 +331,8 @@ class Trainer:
             for start in bar:
                 batch = [train[i] for i in order[start : start + s.batch_size]]
                 step = subgradient_step(model, self.optimizer, batch, partial(_cached, cands), features.__getitem__,
-                                        s.l2, stats, prior, s.knowledge_loss)  # fmt: skip
+                                        s.l2, stats, prior if epoch >= s.exclusivity.warmup else None,
+                                        s.knowledge_loss)  # fmt: skip
                 if s.average:
                     self._accumulate()
                 total_loss += step.hinge * step.weight
