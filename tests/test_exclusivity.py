@@ -107,3 +107,14 @@ def test_cube_said_only_of_landmarks_is_false_of_the_targets():
     # without the prior the presuppositions alone make "cube" false of the balls here, but by less than the margin
     targets_off, landmarks_off = _cube_scores(ExclusivitySettings())
     assert (targets_off < 0).all() and not (targets_off < -ON.margin).all()
+
+
+def test_the_prior_waits_for_its_warmup_epochs():
+    """Warm-up epochs train as the paper's learner does; the prior acts from the first epoch after them."""
+    targets_off, _ = _cube_scores(OFF)
+    warm = ExclusivitySettings(weight=1.0, margin=1.0, min_count=3, tolerance=0.05, function_share=0.2, warmup=10)
+    targets_warm, _ = _cube_scores(warm)
+    np.testing.assert_allclose(targets_warm, targets_off, rtol=0, atol=1e-6)  # all 10 epochs without it
+    late = ExclusivitySettings(weight=1.0, margin=1.0, min_count=3, tolerance=0.05, function_share=0.2, warmup=5)
+    targets_late, landmarks_late = _cube_scores(late)
+    assert (targets_late < targets_off - 1e-3).all() and (landmarks_late > 0).all()
