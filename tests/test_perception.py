@@ -190,6 +190,21 @@ def test_a_white_ball_on_a_white_table_is_found_whole() -> None:
     assert max(ious(SegmentationParams(background_tolerance=0.0)), default=0.0) < 0.5
 
 
+@pytest.mark.parametrize("amplitude, radius", [(20, 80), (40, 30)])
+def test_a_pool_of_light_on_the_floor_is_not_an_object(amplitude: int, radius: int) -> None:
+    """A spotlight on a grey floor is no quadratic: the fit leaves it out, but it touches no object, so it stays
+    background and the red ball is the only segment."""
+    yy, xx = np.mgrid[:240, :320]
+    floor = 140 + amplitude * np.exp(-((xx - 100) ** 2 + (yy - 150) ** 2) / (2 * radius**2))
+    noisy = floor + np.random.default_rng(0).normal(0, 2, floor.shape)
+    img = np.repeat(np.clip(noisy, 0, 255).astype(np.uint8)[..., None], 3, axis=2)
+    cv2.circle(img, (230, 100), 25, (30, 30, 200), -1)
+    segs = segment_rgb(img)
+    assert [s.box for s in segs] == [(205, 75, 51, 51)]
+    loose = segment_rgb(img, SegmentationParams(background_seed=0))
+    assert len(loose) > 1  # every part of the picture counts as an object's: the pool comes out
+
+
 def _box_with_a_table_white_top() -> tuple[np.ndarray, tuple[int, int, int, int]]:
     """A white box on a white table, with sensor noise: its front and side faces shaded, its top the table's
     grey; the picture and the box's box."""

@@ -27,6 +27,11 @@ params:
   # RGB cases give the same figures from 4 up. Generator seed 1 is the test
   background_tolerance: 5.0
   background_blur: 1.0
+  # ... and only where they touch a part of the picture that is not background, of background_seed px or more
+  # (a white ball's lit side lies against its shaded side; a pool of light on the floor, which no quadratic
+  # follows, lies apart). Set on hand-made pictures (tests/test_perception.py), not on any corpus: 20 px leaves
+  # every corpus's figures as they were, 100 px lost the small white balls of synthetic_rgb_stars2 (0.874 -> 0.752)
+  background_seed: 20
   grey_chroma: 8.0
   grey_opening: 5        # px; removes GRE3D3's wall lines and slivers (7 also works, 3 leaves lines)
   # Grey objects one behind another (no outline between them): flat faces (a cube's) grow apart from shaded

@@ -51,6 +51,7 @@ class SegmentationParams:
     edge_share: float = 0.01  # min share of the edge band a background region covers
     background_tolerance: float = 5.0  # Lab; background pixels this far from their region's smooth fit are not (0: off)
     background_blur: float = 1.0  # px; Gaussian sigma of the smoothing before that comparison (sensor noise)
+    background_seed: int = 20  # px; such pixels leave the background only beside a non-background part this large
     grey_chroma: float = 8.0  # Lab chroma below which a region is grey (merges only with grey regions)
     grey_opening: int = 5  # px; opening of the grey foreground, which removes lines and wall slivers
     flat_step: float = 1.0  # Lab; grey pixels this close to all four neighbours form flat faces (0: off)
@@ -152,8 +153,23 @@ def background_mask(lab: np.ndarray, p: SegmentationParams, steps: _Steps | None
             if (area[b] >= large and n >= p.edge_share * band.sum()) or n >= 0.5 * area[b]]  # fmt: skip
     background = np.isin(labels, keep)
     if p.background_tolerance > 0:
-        background &= ~_off_background(lab, labels, [b for b in keep if area[b] >= large], p)
+        off = _off_background(lab, labels, [b for b in keep if area[b] >= large], p)
+        n, rest, stats, _ = cv2.connectedComponentsWithStats((~background).astype(np.uint8), connectivity=8)
+        objects = np.isin(rest, np.flatnonzero(stats[:, cv2.CC_STAT_AREA] >= p.background_seed)) & ~background
+        background &= ~_touching(off, objects, p.gap)
     return background
+
+
+def _touching(mask: np.ndarray, other: np.ndarray, gap: int) -> np.ndarray:
+    """The connected parts of ``mask`` within ``gap`` px of ``other``: the lit side of a white ball lies against
+    its shaded side, while a pool of light on the floor, which no quadratic fit follows, lies apart from
+    everything."""
+    n, parts = cv2.connectedComponents(mask.astype(np.uint8), connectivity=8)
+    if n <= 1:
+        return mask
+    near = cv2.dilate(other.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * gap + 1,) * 2))
+    hit = np.unique(parts[near.astype(bool) & mask])
+    return np.isin(parts, hit[hit > 0])
 
 
 def _off_background(lab: np.ndarray, labels: np.ndarray, regions: list[int], p: SegmentationParams) -> np.ndarray:
