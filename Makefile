@@ -36,10 +36,13 @@ run-gre3d3: setup
 	$(PY) train.py data=gre3d3 run_dir=$(OUT)/gre3d3/train/lsp_det trainer.progress=false
 	$(PY) generate.py run_dir=$(OUT)/gre3d3/train/lsp_det scene=1 target=o1
 
-# RGB segmentation on the synthetic hard cases, RGB only (80 scenes each; a report per case in $(OUT)/hard/)
+# RGB segmentation on the synthetic hard cases, RGB only (80 scenes each; a report per case in $(OUT)/hard/).
+# HARD_SEED=1 draws the scenes of generator seed 1, on which the settings fitted on seed 0 are tested
+HARD_SEED ?= 0
 perception-hard: setup
 	for case in synthetic_rgb synthetic_rgb_stacks synthetic_rgb_grey synthetic_rgb_occluded synthetic_rgb_gre3d synthetic_rgb_stars2; do \
-	  $(PY) evaluate.py task=perception data=$$case data.generator.scenes=80 report_path=$(OUT)/hard/$$case.json || exit 1; \
+	  $(PY) evaluate.py task=perception data=$$case data.generator.scenes=80 data.generator.seed=$(HARD_SEED) \
+	    report_path=$(OUT)/hard/$${case}$(if $(filter-out 0,$(HARD_SEED)),_seed$(HARD_SEED)).json || exit 1; \
 	done
 	$(PY) -m lsp_torch.synthetic.occluded --corpus ../shared/data/stars2 --out .cache/stars2_occluded
 	$(PY) evaluate.py task=perception data=stars2 data.root=.cache/stars2_occluded report_path=$(OUT)/hard/stars2_occluded.json
