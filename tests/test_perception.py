@@ -205,6 +205,16 @@ def test_a_pool_of_light_on_the_floor_is_not_an_object(amplitude: int, radius: i
     assert len(loose) > 1  # every part of the picture counts as an object's: the pool comes out
 
 
+def test_a_floor_no_quadratic_describes_is_left_as_grown() -> None:
+    """Light and dark stripes across the floor: most of it strays from any quadratic, so the fit is no model of
+    it and nothing leaves the background (the stripes beside the ball came out as two segments)."""
+    xx = np.mgrid[:240, :320][1]
+    floor = 140 + 15 * np.sin(xx / 25.0) + np.random.default_rng(0).normal(0, 2, xx.shape)
+    img = np.repeat(np.clip(floor, 0, 255).astype(np.uint8)[..., None], 3, axis=2)
+    cv2.circle(img, (160, 120), 25, (30, 30, 200), -1)
+    assert [s.box for s in segment_rgb(img)] == [(135, 95, 51, 51)]
+
+
 def _box_with_a_table_white_top() -> tuple[np.ndarray, tuple[int, int, int, int]]:
     """A white box on a white table, with sensor noise: its front and side faces shaded, its top the table's
     grey; the picture and the box's box."""

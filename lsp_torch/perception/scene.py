@@ -30,7 +30,7 @@ __all__ = ["PerceivedScene", "Perceiver", "read_image", "SEGMENTATION_MODES"]
 SEGMENTATION_MODES = ("auto", "oracle")
 #: Feature settings added after caches were written, at the value that computes what was computed before them.
 FEATURES_ADDED = {"mask_relations": False, "mask_contact_px": 3}
-CACHE_VERSION = 12  # part of the cache key: raise it whenever segmentation or feature code computes something else
+CACHE_VERSION = 13  # part of the cache key: raise it whenever segmentation or feature code computes something else
 POINTING_MARGIN = 0.005
 
 

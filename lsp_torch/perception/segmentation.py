@@ -154,7 +154,7 @@ def background_mask(lab: np.ndarray, p: SegmentationParams, steps: _Steps | None
     background = np.isin(labels, keep)
     if p.background_tolerance > 0:
         off = _off_background(lab, labels, [b for b in keep if area[b] >= large], p)
-        n, rest, stats, _ = cv2.connectedComponentsWithStats((~background).astype(np.uint8), connectivity=8)
+        _, rest, stats, _ = cv2.connectedComponentsWithStats((~background).astype(np.uint8), connectivity=8)
         objects = np.isin(rest, np.flatnonzero(stats[:, cv2.CC_STAT_AREA] >= p.background_seed)) & ~background
         background &= ~_touching(off, objects, p.gap)
     return background
@@ -197,6 +197,10 @@ def _off_background(lab: np.ndarray, labels: np.ndarray, regions: list[int], p: 
         for _ in range(3):  # refit without the pixels of objects the region grew into
             coef = np.linalg.solve(a[keep].T @ a[keep] + 1e-6 * np.eye(6), a[keep].T @ b[keep])
             keep = np.linalg.norm(a @ coef - b, axis=1) < p.background_tolerance
+            if keep.mean() < 0.5:
+                break
+        if keep.mean() < 0.5:  # a textured or unevenly lit surface, which no quadratic describes: left as grown
+            continue
         y = (np.arange(win[0].start, win[0].stop, dtype=np.float32) / h - 0.5)[:, None, None]
         x = (np.arange(win[1].start, win[1].stop, dtype=np.float32) / w - 0.5)[None, :, None]
         coef = coef.astype(np.float32)
@@ -417,18 +421,14 @@ class _Crop:
 
     def meets(self, other: _Crop) -> bool:
         """Whether the two share a pixel."""
-        return self.shared(other) > 0
-
-    def shared(self, other: _Crop) -> int:
-        """How many pixels the two share."""
         y0, x0 = max(self.y0, other.y0), max(self.x0, other.x0)
         y1 = min(self.y0 + self.mask.shape[0], other.y0 + other.mask.shape[0])
         x1 = min(self.x0 + self.mask.shape[1], other.x0 + other.mask.shape[1])
         if y0 >= y1 or x0 >= x1:
-            return 0
+            return False
         a = self.mask[y0 - self.y0 : y1 - self.y0, x0 - self.x0 : x1 - self.x0]
         b = other.mask[y0 - other.y0 : y1 - other.y0, x0 - other.x0 : x1 - other.x0]
-        return int((a & b).sum())
+        return bool((a & b).any())
 
 
 def _edge_contact(a: _Crop, b: _Crop, kernel: np.ndarray, shape: tuple[int, ...], p: SegmentationParams) -> float:
