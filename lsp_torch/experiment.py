@@ -142,6 +142,8 @@ def _hparams(cfg: DictConfig) -> dict[str, Any]:
         "l2": float(cfg.trainer.l2), "epochs": int(cfg.trainer.epochs), "beam": int(cfg.parser.beam),
         "k_train": int(cfg.model.k_train), "solver": cfg.solver.name, "data": cfg.data.name,
         "exclusivity": float(cfg.trainer.exclusivity.weight), "knowledge_loss": float(cfg.trainer.knowledge_loss),
+        "explanation_labels.relations": float(cfg.trainer.explanation_labels.relations),
+        "explanation_labels.categories": float(cfg.trainer.explanation_labels.categories),
     }  # fmt: skip
 
 

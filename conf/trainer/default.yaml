@@ -14,6 +14,11 @@ exclusivity:         # mutual exclusivity of words never said of one object (lsp
   tolerance: 0.05    # co-description share that makes two words compatible: set from the word statistics of the default synthetic corpus's training utterances, where the synonyms are known (cup/mug 0.14, big/large 0.11, little/small 0.14; box/mug 0.01), not from any result
   function_share: 0.2  # nouns followed by "of" (or tagged adjective) this often are parts of complex prepositions
 knowledge_loss: 0.0  # weight of disagreeing with the gold knowledge base in the loss (0: the root's denotation only, the paper's; lsp_torch/learning/knowledge_loss.py)
+explanation_labels:  # the gold explanation's instances as labels: relied on true, ruled out false, the rest weakly false (lsp_torch/learning/explanation_labels.py)
+  relations: 0.0     # weight of the relation labels (0: off, the paper's learner)
+  categories: 0.0    # weight of the category labels (0: off)
+  margin: 1.0
+  unlabelled: 0.1    # weight of an instance the explanation neither relies on nor rules out
 average: false       # keep the running average of the parameters over all steps (averaged subgradient)
 resume: false        # continue an interrupted run from its last checkpoint
 overwrite: false     # train anew where the run folder already holds a fold (of any config); else it must match

@@ -31,6 +31,7 @@ from lsp_torch.inference.ilp import ProblemKind
 from lsp_torch.io import atomic_torch_save
 from lsp_torch.learning.data import Instance
 from lsp_torch.learning.exclusivity import ExclusivityPrior, ExclusivitySettings, exclusive_pairs
+from lsp_torch.learning.explanation_labels import ExplanationLabelSettings, explanation_label_loss
 from lsp_torch.learning.knowledge_loss import KnowledgeLoss
 from lsp_torch.learning.model import Candidate, InferenceStats, LSPModel
 from lsp_torch.perception.features import SceneFeatures
@@ -64,6 +65,7 @@ class TrainerSettings:
     average: bool = False  # evaluate and keep the running average of the parameters over all steps
     exclusivity: ExclusivitySettings = ExclusivitySettings()  # words that never describe one object
     knowledge_loss: float = 0.0  # weight of the gold knowledge base in the loss (0: the root's denotation only)
+    explanation_labels: ExplanationLabelSettings = ExplanationLabelSettings()  # what the gold explanation says
 
 
 class EpochLogger(Protocol):
@@ -88,9 +90,11 @@ def hinge_terms(
     rel: torch.Tensor,
     stats: InferenceStats,
     knowledge_weight: float = 0.0,
+    labels: ExplanationLabelSettings | None = None,
 ) -> torch.Tensor | None:
     """The structured hinge of one instance as a torch scalar (None when it teaches nothing); with a
-    ``knowledge_weight`` the loss also counts the gold knowledge base (``learning.knowledge_loss``)."""
+    ``knowledge_weight`` the loss also counts the gold knowledge base (``learning.knowledge_loss``), with ``labels``
+    the hinge of the instances the gold explanation labels (``learning.explanation_labels``)."""
     if not cands or inst.gold is None:
         stats.no_parse += 1
         return None
@@ -116,7 +120,10 @@ def hinge_terms(
     if knowledge is not None:
         delta += knowledge.delta(loss.cat_slots, loss.rel_slots, loss.solution.categories(loss.structure),
                                  loss.solution.relations(loss.structure))  # fmt: skip
-    return torch.clamp(f_loss + delta - f_gold, min=0.0)
+    hinge = torch.clamp(f_loss + delta - f_gold, min=0.0)
+    extra = None if labels is None else explanation_label_loss(gold, cat, rel, model.grounding.cat_index,
+                                                                model.grounding.rel_index, labels)  # fmt: skip
+    return hinge if extra is None else hinge + extra
 
 
 def _cached(cands: dict[tuple, list[Candidate]], inst: Instance) -> list[Candidate]:
@@ -143,8 +150,10 @@ def subgradient_step(
     stats: InferenceStats,
     prior: Callable[[torch.Tensor], torch.Tensor] | None = None,
     knowledge_weight: float = 0.0,
+    labels: ExplanationLabelSettings | None = None,
 ) -> Step:
-    """One minibatch step: the instance-weighted mean structured hinge plus ``λ/2 ‖θ‖²`` (plus a ``prior`` on
+    """One minibatch step: the instance-weighted mean structured hinge (with the explanation labels' term when they
+    are on) plus ``λ/2 ‖θ‖²`` (plus a ``prior`` on
     each scene's category scores, averaged over the batch's scenes), differentiated by autograd (the L2 step is
     taken even when no instance has a hinge term). Used by batch training and by the interactive learner alike."""
     optimizer.zero_grad()
@@ -158,7 +167,7 @@ def subgradient_step(
                 raise FloatingPointError(f"scene {inst.scene_id!r}: its classifier scores are not finite (NaN "
                                          "or infinite features, or weights that diverged); nothing was updated")
         cat, rel = scores[inst.scene_id]
-        h = hinge_terms(model, inst, candidates(inst), cat, rel, stats, knowledge_weight)
+        h = hinge_terms(model, inst, candidates(inst), cat, rel, stats, knowledge_weight, labels)
         weight += inst.weight
         if h is not None:
             losses.append(h * inst.weight)
@@ -332,7 +341,7 @@ class Trainer:
                 batch = [train[i] for i in order[start : start + s.batch_size]]
                 step = subgradient_step(model, self.optimizer, batch, partial(_cached, cands), features.__getitem__,
                                         s.l2, stats, prior if epoch >= s.exclusivity.warmup else None,
-                                        s.knowledge_loss)  # fmt: skip
+                                        s.knowledge_loss, s.explanation_labels)  # fmt: skip
                 if s.average:
                     self._accumulate()
                 total_loss += step.hinge * step.weight

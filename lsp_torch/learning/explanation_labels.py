@@ -1,0 +1,152 @@
+"""Explanation labels: what the gold explanation says of every object and pair, taught to the classifiers.
+
+Pointing says which object a description is of, never which objects its words are false of, and the structured
+hinge moves a classifier only where the gold and the loss-augmented explanations disagree on it. So words learned
+from people's descriptions fire on most objects ("on" true of 95% of a synthetic scene's pairs, a landmark's noun of
+half its objects) while ranking the pointed-at object first. The gold explanation (the best knowledge base in
+which the description denotes the pointed-at object) says more, and every instance of it is labelled:
+
+- *relied on* (positive): the instances the explanation's referent and the landmarks it relates to rest on: in
+  "the ball on the cube", ball(t), on(t, l) and cube(l);
+- *ruled out* (negative, relations): a pair ``(x, y)`` of ``∃y. r(x, y) ∧ child(y)``, one conjunct of ``x``'s
+  description, where ``y`` satisfies the child (the landmark's words), ``x`` the other conjuncts (the referent's own
+  words), the explanation has ``r(x, y)`` false, and making it true would change a denotation: ``x`` is not in the
+  conjunction's, or the landmark is unique for each referent (a "the" under the relational reading). Every other
+  object the explanation calls a ball is on no object it calls a cube, else "the ball on the cube" would denote
+  two. An edge that conjoins several relations says only that one of them is false and rules nothing out;
+- every other instance of the explanation's predicates on the scene: a weak negative (weight ``unlabelled``): a
+  word is false of most objects, a relation of most pairs.
+
+Training adds ``w · Σ_i u_i max(0, margin − y_i s_i) / #labelled`` per instance for relations (``w`` =
+``relations``, over instances with something ruled out) and for categories (``w`` = ``categories``), where ``y_i``
+is +1 relied on and −1 otherwise, and ``u_i`` is 1 for the relied-on and ruled-out instances and ``unlabelled``
+for the rest. An explanation whose presuppositions were relaxed labels nothing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from lsp_torch.learning.model import Decision
+
+__all__ = ["ExplanationLabelSettings", "ExplanationLabels", "explanation_label_loss"]
+
+Pair = tuple[str, int, int]  # (relation, a, b): the instance relation(a, b)
+Instance = tuple[str, int]  # (category, e)
+
+
+@dataclass(frozen=True)
+class ExplanationLabelSettings:
+    """``conf/trainer`` ``explanation_labels`` (the defaults are conf's, held equal by a test)."""
+
+    relations: float = 0.0  # weight of the relation labels (0: off, the paper's learner)
+    categories: float = 0.0  # weight of the category labels (0: off)
+    margin: float = 1.0
+    unlabelled: float = 0.1  # weight of an instance the explanation neither relies on nor rules out
+
+
+@dataclass(frozen=True)
+class ExplanationLabels:
+    """The labelled instances of one gold explanation."""
+
+    categories: list[Instance]  # relied on
+    positives: list[Pair]  # relation pairs relied on
+    negatives: list[Pair]  # relation pairs ruled out
+
+    @classmethod
+    def of(cls, d: Decision) -> ExplanationLabels:
+        if d.relaxed:
+            return cls([], [], [])
+        graph, s = d.candidate.graph, d.structure
+        assert d.solution.x is not None
+        true = [np.round(d.solution.x[v]) > 0.5 for v in s.node_vars]
+        relations = np.round(d.solution.relations(s)) > 0.5
+
+        def held(n_rels: tuple[tuple[str, bool], ...]) -> np.ndarray:
+            out = np.ones((s.num_entities, s.num_entities), dtype=bool)
+            for name, forward in n_rels:
+                r = relations[d.rel_slots.index(name)]
+                out &= r if forward else r.T
+            return out
+
+        relational = s.key[3] == "relational"
+        parent = {c: i for i, n in enumerate(graph.nodes) for c in n.children}
+        relied: dict[int, set[int]] = {graph.root: set(np.flatnonzero(true[graph.root]).tolist())}
+        cats: set[Instance] = set()
+        positives: set[Pair] = set()
+        negatives: set[Pair] = set()
+        for i in reversed(range(len(graph.nodes))):  # parents before children
+            n, ents = graph.nodes[i], relied.get(i, set())
+            if n.op == "cat":
+                cats |= {(str(n.pred), e) for e in ents if true[i][e]}
+            elif n.op == "and":
+                for c in n.children:
+                    relied.setdefault(c, set()).update(ents)
+            elif n.op == "exists":
+                child, h = n.children[0], held(n.rels)
+                landmarks = {int(e2) for e1 in ents for e2 in np.flatnonzero(h[e1] & true[child])}
+                relied.setdefault(child, set()).update(landmarks)
+                if len(n.rels) != 1:
+                    continue
+                (name, forward), = n.rels
+                rest, whole = np.ones(s.num_entities, dtype=bool), true[i]
+                p = parent.get(i)
+                if p is not None and graph.nodes[p].op == "and":
+                    whole = true[p]
+                    for sibling in graph.nodes[p].children:
+                        if sibling != i:
+                            rest &= true[sibling]
+                unique = relational and graph.nodes[child].mark == "the"
+                for e1 in np.flatnonzero(rest):
+                    for e2 in np.flatnonzero(true[child]):
+                        if e1 == e2:
+                            continue
+                        pair = (name, int(e1), int(e2)) if forward else (name, int(e2), int(e1))
+                        if h[e1, e2] and e1 in ents:
+                            positives.add(pair)
+                        elif not h[e1, e2] and (unique or not whole[e1]):
+                            negatives.add(pair)
+        return cls(sorted(cats), sorted(positives), sorted(negatives - positives))
+
+
+def _hinge(scores: torch.Tensor, positive: int, weights: torch.Tensor, margin: float) -> torch.Tensor:
+    """``Σ u max(0, margin − y s)`` over scores whose first ``positive`` are labelled +1, the rest −1."""
+    sign = torch.ones_like(scores)
+    sign[positive:] = -1.0
+    return (weights * torch.clamp(margin - sign * scores, min=0.0)).sum()
+
+
+def explanation_label_loss(
+    gold: Decision,
+    cat: torch.Tensor,
+    rel: torch.Tensor,
+    cat_index: dict[str, int],
+    rel_index: dict[str, int],
+    settings: ExplanationLabelSettings,
+) -> torch.Tensor | None:
+    """The labels' hinge for one instance (``cat``/``rel``: the scene's ``[C, E]``/``[R, E, E]`` scores); None when
+    they teach nothing."""
+    if settings.relations == 0 and settings.categories == 0:
+        return None
+    labels = ExplanationLabels.of(gold)
+    E = gold.structure.num_entities
+    terms = []
+    if settings.categories > 0 and labels.categories:
+        known = set(labels.categories)
+        others = [(p, e) for p in gold.cat_slots for e in range(E) if (p, e) not in known]
+        inst = labels.categories + others
+        scores = cat[[cat_index[p] for p, _ in inst], [e for _, e in inst]]
+        u = torch.tensor([1.0] * len(known) + [settings.unlabelled] * len(others), dtype=cat.dtype)
+        terms.append(settings.categories * _hinge(scores, len(known), u, settings.margin) / len(known))
+    if settings.relations > 0 and labels.negatives:
+        known_pairs = set(labels.positives) | set(labels.negatives)
+        others_r = [(p, a, b) for p in gold.rel_slots for a in range(E) for b in range(E)
+                    if a != b and (p, a, b) not in known_pairs]  # fmt: skip
+        pairs = labels.positives + labels.negatives + others_r
+        scores = rel[[rel_index[p] for p, _, _ in pairs], [a for _, a, _ in pairs], [b for _, _, b in pairs]]
+        u = torch.tensor([1.0] * len(known_pairs) + [settings.unlabelled] * len(others_r), dtype=rel.dtype)
+        terms.append(settings.relations * _hinge(scores, len(labels.positives), u, settings.margin) / len(known_pairs))
+    return torch.stack(terms).sum() if terms else None

@@ -1,0 +1,118 @@
+"""Explanation labels: the instances a gold explanation relies on and the pairs a "the" rules out, as labels."""
+
+import numpy as np
+import torch
+
+from lsp_torch.inference.ilp import ProblemKind
+from lsp_torch.learning.explanation_labels import ExplanationLabels, ExplanationLabelSettings
+from lsp_torch.learning.model import InferenceStats, LSPModel, ModelSettings
+from lsp_torch.learning.normalizer import FeatureNormalizer
+from lsp_torch.learning.trainer import Trainer, TrainerSettings
+from lsp_torch.perception.features import SceneFeatures
+from lsp_torch.semantics.lexicon import induce_lexicon
+from tests.test_exclusivity import _instances, _landmark_world
+from tests.test_learning import COLOURS, SHAPES
+
+ON = ExplanationLabelSettings(relations=1.0, margin=1.0, unlabelled=0.3)
+
+
+def _near_far_scene(objects: list[tuple[str, str]], x: list[float], rng: np.random.Generator) -> SceneFeatures:
+    """One-hot colour and shape features; a pair's relation features are minus its distance and noise."""
+    E = len(objects)
+    cat = np.zeros((E, 8))
+    for e, (c, s) in enumerate(objects):
+        cat[e, COLOURS.index(c)] = 1.0
+        cat[e, 3 + SHAPES.index(s)] = 1.0
+    cat[:, 5:] = rng.normal(size=(E, 3)) * 0.1
+    xs = np.asarray(x)
+    rel = np.zeros((E, E, 2))
+    rel[:, :, 0] = -np.abs(xs[None, :] - xs[:, None])
+    rel[:, :, 1] = rng.normal(size=(E, E)) * 0.1
+    rel[np.arange(E), np.arange(E)] = 0.0
+    boxes = torch.tensor([[10.0 * v, 0, 10, 10] for v in xs])
+    return SceneFeatures(torch.tensor(cat, dtype=torch.float32), torch.tensor(rel, dtype=torch.float32), boxes,
+                         (100, 100), {"hog": slice(0, 3), "color": slice(3, 5), "geometry": slice(5, 8)})  # fmt: skip
+
+
+def _world(n: int = 8, seed: int = 0):  # type: ignore[no-untyped-def]
+    """A ball beside a cube and a second ball farther off; people point at the near ball."""
+    rng = np.random.default_rng(seed)
+    scenes, said = {}, []
+    for k in range(n):
+        c = rng.permutation(COLOURS)
+        sid = str(k)
+        scenes[sid] = _near_far_scene([(str(c[0]), "ball"), (str(c[1]), "cube"), (str(c[2]), "ball")],
+                                      [0.0, 1.0, 1.0 + float(rng.uniform(1.5, 1.5 + 1.0))], rng)  # fmt: skip
+        said += [(f"the {c[0]} ball", sid, 0), (f"the ball beside the {c[1]} cube", sid, 0),
+                 ("the ball beside the cube", sid, 0), (f"the {c[1]} cube", sid, 1)]  # fmt: skip
+    insts = _instances(said)
+    lex = induce_lexicon([i.text for i in insts], "lsp_det")
+    model = LSPModel(lex, FeatureNormalizer.fit(scenes.values()), 8, 2, ModelSettings(determiners="lsp_det"), "lp",
+                     seed=0, init_scale=0.1)  # fmt: skip
+    return scenes, insts, model
+
+
+def test_the_pairs_a_the_rules_out_are_the_other_ball_and_the_cube():
+    scenes, insts, model = _world()
+    inst = next(i for i in insts if i.text == "the ball beside the cube")
+    cat, rel = model.numpy_scores(scenes[inst.scene_id])
+    cands = model.candidates(inst.tokens, 10)
+    ps = model.parse_scorer([c.parse.features for c in cands]).detach().numpy()
+    gold = model.decide(cands, ps, cat.astype(np.float64), rel.astype(np.float64), ProblemKind.GOLD, inst.gold,
+                        InferenceStats())  # fmt: skip
+    assert gold is not None and "beside-rel" in gold.rel_slots
+    balls = gold.solution.categories(gold.structure)[gold.cat_slots.index("ball")]
+    labels = ExplanationLabels.of(gold)
+    # the pointed-at ball is beside the cube; segment 2, if the explanation calls it a ball, is beside no cube
+    assert labels.categories == [("ball", 0), ("cube", 1)]
+    assert labels.positives == [("beside-rel", 0, 1)]
+    assert labels.negatives == ([("beside-rel", 2, 1)] if balls[2] > 0.5 else [])
+
+
+def _beside(labels: ExplanationLabelSettings) -> tuple[np.ndarray, np.ndarray]:
+    """The learned "beside" on (pointed-at ball, cube) and on (far ball, cube), scene by scene."""
+    scenes, insts, model = _world()
+    settings = TrainerSettings(epochs=10, lr=0.3, l2=1e-3, progress=False, eval_every=0, explanation_labels=labels)
+    Trainer(model, settings).fit(insts, scenes)
+    r = model.grounding.rel_index["beside-rel"]
+    near, far = [], []
+    with torch.no_grad():
+        for sid in sorted(scenes):
+            _, rel = model.scene_scores(scenes[sid])
+            near.append(float(rel[r, 0, 1]))
+            far.append(float(rel[r, 2, 1]))
+    return np.array(near), np.array(far)
+
+
+def test_beside_is_false_of_the_pairs_the_presupposition_rules_out():
+    near, far = _beside(ON)
+    assert (near > 0).all() and (far < 0).all()
+    # the paper's learner: the structured hinge leaves "beside" true of a far ball (scene 4 here)
+    near_off, far_off = _beside(ExplanationLabelSettings())
+    assert (near_off > 0).all() and (far_off > 0).any()
+    # pairs the explanation relies on kept above the margin, without the weak negatives: far balls go positive
+    _, far_positives_only = _beside(ExplanationLabelSettings(relations=1.0, margin=1.0, unlabelled=0.0))
+    assert (far_positives_only > 0).sum() > (far_off > 0).sum()
+
+
+def _cube_scores(labels: ExplanationLabelSettings) -> tuple[np.ndarray, np.ndarray]:
+    """The learned "cube" on the pointed-at balls and on the landmark cubes (``cube`` is said of landmarks only)."""
+    scenes, insts = _landmark_world()
+    lex = induce_lexicon([i.text for i in insts], "lsp_det")
+    model = LSPModel(lex, FeatureNormalizer.fit(scenes.values()), 8, 2, ModelSettings(determiners="lsp_det"), "lp",
+                     seed=0, init_scale=0.1)  # fmt: skip
+    settings = TrainerSettings(epochs=10, lr=0.3, l2=1e-3, progress=False, eval_every=0, explanation_labels=labels)
+    Trainer(model, settings).fit(insts, scenes)
+    cube = model.grounding.cat_index["cube"]
+    with torch.no_grad():
+        scores = np.array([model.scene_scores(scenes[sid])[0][cube].numpy() for sid in sorted(scenes)])
+    return scores[:, 0], scores[:, 1]
+
+
+def test_a_noun_said_only_of_landmarks_is_true_of_the_landmarks_and_false_of_the_targets():
+    labels = ExplanationLabelSettings(categories=1.0, margin=1.0, unlabelled=0.1)
+    targets, landmarks = _cube_scores(labels)
+    assert (landmarks > labels.margin).all() and (targets < 0).all()
+    # the paper's learner ranks the landmarks first too, but leaves some of them within the margin of false
+    targets_off, landmarks_off = _cube_scores(ExplanationLabelSettings())
+    assert (targets_off < 0).all() and not (landmarks_off > labels.margin).all()
