@@ -12,6 +12,7 @@ defaults:
   - logger: tensorboard
   - generation: default
   - task: perception
+  - experiment: null
 
 seed: 0
 seeds: null        # e.g. [0,1,2]: the task once per seed on <run_dir>/seed<S>, with mean and sd of every figure

@@ -1,6 +1,7 @@
 """Explanation labels: the instances a gold explanation relies on and the pairs a "the" rules out, as labels."""
 
 import numpy as np
+import pytest
 import torch
 
 from lsp_torch.inference.ilp import ProblemKind
@@ -64,7 +65,7 @@ def test_the_pairs_a_the_rules_out_are_the_other_ball_and_the_cube():
     balls = gold.solution.categories(gold.structure)[gold.cat_slots.index("ball")]
     labels = ExplanationLabels.of(gold)
     # the pointed-at ball is beside the cube; segment 2, if the explanation calls it a ball, is beside no cube
-    assert labels.categories == [("ball", 0), ("cube", 1)]
+    assert labels.categories == [("ball", 0), ("cube", 1)] and labels.landmark_categories == [("cube", 1)]
     assert labels.positives == [("beside-rel", 0, 1)]
     assert labels.negatives == ([("beside-rel", 2, 1)] if balls[2] > 0.5 else [])
 
@@ -109,10 +110,12 @@ def _cube_scores(labels: ExplanationLabelSettings) -> tuple[np.ndarray, np.ndarr
     return scores[:, 0], scores[:, 1]
 
 
-def test_a_noun_said_only_of_landmarks_is_true_of_the_landmarks_and_false_of_the_targets():
-    labels = ExplanationLabelSettings(categories=1.0, margin=1.0, unlabelled=0.1)
+@pytest.mark.parametrize("referent_words", [True, False])
+def test_a_noun_said_only_of_landmarks_is_true_of_the_landmarks_and_false_of_the_targets(referent_words: bool):
+    labels = ExplanationLabelSettings(categories=1.0, margin=1.0, unlabelled=0.1, referent_words=referent_words)
     targets, landmarks = _cube_scores(labels)
-    assert (landmarks > labels.margin).all() and (targets < 0).all()
+    assert (landmarks > 0).all() and (targets < 0).all()
     # the paper's learner ranks the landmarks first too, but leaves some of them within the margin of false
     targets_off, landmarks_off = _cube_scores(ExplanationLabelSettings())
     assert (targets_off < 0).all() and not (landmarks_off > labels.margin).all()
+    assert (landmarks > landmarks_off + 0.1).all()

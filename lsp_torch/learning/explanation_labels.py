@@ -17,6 +17,9 @@ which the description denotes the pointed-at object) says more, and every instan
 - every other instance of the explanation's predicates on the scene: a weak negative (weight ``unlabelled``): a
   word is false of most objects, a relation of most pairs.
 
+With ``referent_words`` false only a landmark's words are labelled: the referent's own are what the structured
+hinge already supervises, and labelling them confirms whatever parse the explanation used.
+
 Training adds ``w · Σ_i u_i max(0, margin − y_i s_i) / #labelled`` per instance for relations (``w`` =
 ``relations``, over instances with something ruled out) and for categories (``w`` = ``categories``), where ``y_i``
 is +1 relied on and −1 otherwise, and ``u_i`` is 1 for the relied-on and ruled-out instances and ``unlabelled``
@@ -46,6 +49,7 @@ class ExplanationLabelSettings:
     categories: float = 0.0  # weight of the category labels (0: off)
     margin: float = 1.0
     unlabelled: float = 0.1  # weight of an instance the explanation neither relies on nor rules out
+    referent_words: bool = True  # label the referent's own words too (else a landmark's only)
 
 
 @dataclass(frozen=True)
@@ -53,13 +57,14 @@ class ExplanationLabels:
     """The labelled instances of one gold explanation."""
 
     categories: list[Instance]  # relied on
+    landmark_categories: list[Instance]  # relied on, and said of a landmark (a phrase under a relation)
     positives: list[Pair]  # relation pairs relied on
     negatives: list[Pair]  # relation pairs ruled out
 
     @classmethod
     def of(cls, d: Decision) -> ExplanationLabels:
         if d.relaxed:
-            return cls([], [], [])
+            return cls([], [], [], [])
         graph, s = d.candidate.graph, d.structure
         assert d.solution.x is not None
         true = [np.round(d.solution.x[v]) > 0.5 for v in s.node_vars]
@@ -76,19 +81,27 @@ class ExplanationLabels:
         parent = {c: i for i, n in enumerate(graph.nodes) for c in n.children}
         relied: dict[int, set[int]] = {graph.root: set(np.flatnonzero(true[graph.root]).tolist())}
         cats: set[Instance] = set()
+        landmark_cats: set[Instance] = set()
+        under_relation: set[int] = set()
         positives: set[Pair] = set()
         negatives: set[Pair] = set()
         for i in reversed(range(len(graph.nodes))):  # parents before children
             n, ents = graph.nodes[i], relied.get(i, set())
             if n.op == "cat":
-                cats |= {(str(n.pred), e) for e in ents if true[i][e]}
+                said = {(str(n.pred), e) for e in ents if true[i][e]}
+                cats |= said
+                if i in under_relation:
+                    landmark_cats |= said
             elif n.op == "and":
                 for c in n.children:
                     relied.setdefault(c, set()).update(ents)
+                    if i in under_relation:
+                        under_relation.add(c)
             elif n.op == "exists":
                 child, h = n.children[0], held(n.rels)
                 landmarks = {int(e2) for e1 in ents for e2 in np.flatnonzero(h[e1] & true[child])}
                 relied.setdefault(child, set()).update(landmarks)
+                under_relation.add(child)
                 if len(n.rels) != 1:
                     continue
                 (name, forward), = n.rels
@@ -109,7 +122,7 @@ class ExplanationLabels:
                             positives.add(pair)
                         elif not h[e1, e2] and (unique or not whole[e1]):
                             negatives.add(pair)
-        return cls(sorted(cats), sorted(positives), sorted(negatives - positives))
+        return cls(sorted(cats), sorted(landmark_cats), sorted(positives), sorted(negatives - positives))
 
 
 def _hinge(scores: torch.Tensor, positive: int, weights: torch.Tensor, margin: float) -> torch.Tensor:
@@ -134,10 +147,12 @@ def explanation_label_loss(
     labels = ExplanationLabels.of(gold)
     E = gold.structure.num_entities
     terms = []
-    if settings.categories > 0 and labels.categories:
-        known = set(labels.categories)
-        others = [(p, e) for p in gold.cat_slots for e in range(E) if (p, e) not in known]
-        inst = labels.categories + others
+    said = labels.categories if settings.referent_words else labels.landmark_categories
+    if settings.categories > 0 and said:
+        known = set(said)
+        words = set(gold.cat_slots) if settings.referent_words else {p for p, _ in said}
+        others = [(p, e) for p in gold.cat_slots for e in range(E) if p in words and (p, e) not in known]
+        inst = said + others
         scores = cat[[cat_index[p] for p, _ in inst], [e for _, e in inst]]
         u = torch.tensor([1.0] * len(known) + [settings.unlabelled] * len(others), dtype=cat.dtype)
         terms.append(settings.categories * _hinge(scores, len(known), u, settings.margin) / len(known))
