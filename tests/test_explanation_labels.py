@@ -119,3 +119,14 @@ def test_a_noun_said_only_of_landmarks_is_true_of_the_landmarks_and_false_of_the
     targets_off, landmarks_off = _cube_scores(ExplanationLabelSettings())
     assert (targets_off < 0).all() and not (landmarks_off > labels.margin).all()
     assert (landmarks > landmarks_off + 0.1).all()
+
+
+def test_the_labels_wait_for_their_warmup_epochs():
+    """Warm-up epochs train as the paper's learner does; the labels act from the first epoch after them."""
+    targets_off, landmarks_off = _cube_scores(ExplanationLabelSettings())
+    on = {"categories": 1.0, "margin": 1.0, "unlabelled": 0.1, "referent_words": False}
+    targets_warm, landmarks_warm = _cube_scores(ExplanationLabelSettings(**on, warmup=10))  # all 10 epochs without
+    np.testing.assert_allclose(landmarks_warm, landmarks_off, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(targets_warm, targets_off, rtol=0, atol=1e-6)
+    _, landmarks_late = _cube_scores(ExplanationLabelSettings(**on, warmup=5))
+    assert (landmarks_late > landmarks_off + 1e-3).all()

@@ -20,6 +20,7 @@ explanation_labels:  # the gold explanation's instances as labels: relied on tru
   margin: 1.0
   unlabelled: 0.1    # weight of an instance the explanation neither relies on nor rules out
   referent_words: true  # label the referent's own words too (false: a landmark's only)
+  warmup: 0          # epochs trained without the labels first
 average: false       # keep the running average of the parameters over all steps (averaged subgradient)
 resume: false        # continue an interrupted run from its last checkpoint
 overwrite: false     # train anew where the run folder already holds a fold (of any config); else it must match

@@ -50,6 +50,7 @@ class ExplanationLabelSettings:
     margin: float = 1.0
     unlabelled: float = 0.1  # weight of an instance the explanation neither relies on nor rules out
     referent_words: bool = True  # label the referent's own words too (else a landmark's only)
+    warmup: int = 0  # epochs trained without the labels, so that they come from a parser that has learned
 
 
 @dataclass(frozen=True)

@@ -339,9 +339,10 @@ class Trainer:
                        disable=not s.progress, leave=False)  # fmt: skip
             for start in bar:
                 batch = [train[i] for i in order[start : start + s.batch_size]]
+                labels = s.explanation_labels if epoch >= s.explanation_labels.warmup else None
                 step = subgradient_step(model, self.optimizer, batch, partial(_cached, cands), features.__getitem__,
                                         s.l2, stats, prior if epoch >= s.exclusivity.warmup else None,
-                                        s.knowledge_loss, s.explanation_labels)  # fmt: skip
+                                        s.knowledge_loss, labels)  # fmt: skip
                 if s.average:
                     self._accumulate()
                 total_loss += step.hinge * step.weight
