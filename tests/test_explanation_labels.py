@@ -9,30 +9,11 @@ from lsp_torch.learning.explanation_labels import ExplanationLabels, Explanation
 from lsp_torch.learning.model import InferenceStats, LSPModel, ModelSettings
 from lsp_torch.learning.normalizer import FeatureNormalizer
 from lsp_torch.learning.trainer import Trainer, TrainerSettings
-from lsp_torch.perception.features import SceneFeatures
 from lsp_torch.semantics.lexicon import induce_lexicon
 from tests.test_exclusivity import _instances, _landmark_world
-from tests.test_learning import COLOURS, SHAPES
+from tests.test_learning import COLOURS, _scene
 
 ON = ExplanationLabelSettings(relations=1.0, margin=1.0, unlabelled=0.3)
-
-
-def _near_far_scene(objects: list[tuple[str, str]], x: list[float], rng: np.random.Generator) -> SceneFeatures:
-    """One-hot colour and shape features; a pair's relation features are minus its distance and noise."""
-    E = len(objects)
-    cat = np.zeros((E, 8))
-    for e, (c, s) in enumerate(objects):
-        cat[e, COLOURS.index(c)] = 1.0
-        cat[e, 3 + SHAPES.index(s)] = 1.0
-    cat[:, 5:] = rng.normal(size=(E, 3)) * 0.1
-    xs = np.asarray(x)
-    rel = np.zeros((E, E, 2))
-    rel[:, :, 0] = -np.abs(xs[None, :] - xs[:, None])
-    rel[:, :, 1] = rng.normal(size=(E, E)) * 0.1
-    rel[np.arange(E), np.arange(E)] = 0.0
-    boxes = torch.tensor([[10.0 * v, 0, 10, 10] for v in xs])
-    return SceneFeatures(torch.tensor(cat, dtype=torch.float32), torch.tensor(rel, dtype=torch.float32), boxes,
-                         (100, 100), {"hog": slice(0, 3), "color": slice(3, 5), "geometry": slice(5, 8)})  # fmt: skip
 
 
 def _world(n: int = 8, seed: int = 0):  # type: ignore[no-untyped-def]
@@ -42,8 +23,9 @@ def _world(n: int = 8, seed: int = 0):  # type: ignore[no-untyped-def]
     for k in range(n):
         c = rng.permutation(COLOURS)
         sid = str(k)
-        scenes[sid] = _near_far_scene([(str(c[0]), "ball"), (str(c[1]), "cube"), (str(c[2]), "ball")],
-                                      [0.0, 1.0, 1.0 + float(rng.uniform(1.5, 1.5 + 1.0))], rng)  # fmt: skip
+        objects = [(str(c[0]), "ball"), (str(c[1]), "cube"), (str(c[2]), "ball")]
+        far = 1.0 + float(rng.uniform(1.5, 2.5))
+        scenes[sid] = _scene(objects, rng, [0.0, 1.0, far])  # relation features: minus the distance
         said += [(f"the {c[0]} ball", sid, 0), (f"the ball beside the {c[1]} cube", sid, 0),
                  ("the ball beside the cube", sid, 0), (f"the {c[1]} cube", sid, 1)]  # fmt: skip
     insts = _instances(said)

@@ -17,20 +17,24 @@ COLOURS = ["red", "blue", "green"]
 SHAPES = ["ball", "cube"]
 
 
-def _scene(objects: list[tuple[str, str]], rng: np.random.Generator) -> SceneFeatures:
-    """Segments described by one-hot colour and shape features plus noise; relations from x positions."""
+def _scene(objects: list[tuple[str, str]], rng: np.random.Generator, x: list[float] | None = None) -> SceneFeatures:
+    """Segments described by one-hot colour and shape features plus noise; relations from x positions (left of
+    by default; with positions ``x``, minus the distance)."""
     E = len(objects)
     cat = np.zeros((E, 8))
     for e, (c, s) in enumerate(objects):
         cat[e, COLOURS.index(c)] = 1.0
         cat[e, 3 + SHAPES.index(s)] = 1.0
     cat[:, 5:] = rng.normal(size=(E, 3)) * 0.1
-    x = np.arange(E, dtype=float)
+    xs = np.arange(E, dtype=float) if x is None else np.asarray(x, dtype=float)
     rel = np.zeros((E, E, 2))
-    rel[:, :, 0] = np.sign(x[None, :] - x[:, None])  # first left of second: +1
+    if x is None:
+        rel[:, :, 0] = np.sign(xs[None, :] - xs[:, None])  # first left of second: +1
+    else:
+        rel[:, :, 0] = -np.abs(xs[None, :] - xs[:, None])
     rel[:, :, 1] = rng.normal(size=(E, E)) * 0.1
     rel[np.arange(E), np.arange(E)] = 0.0
-    boxes = torch.tensor([[10.0 * e, 0, 10, 10] for e in range(E)])
+    boxes = torch.tensor([[10.0 * v, 0, 10, 10] for v in xs])
     return SceneFeatures(torch.tensor(cat, dtype=torch.float32), torch.tensor(rel, dtype=torch.float32), boxes,
                          (100, 100), {"hog": slice(0, 3), "color": slice(3, 5), "geometry": slice(5, 8)})  # fmt: skip
 
