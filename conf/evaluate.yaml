@@ -19,6 +19,7 @@ seeds: null        # e.g. [0,1,2]: the task once per seed on <run_dir>/seed<S>, 
 report_path: null  # JSON report; relative paths are taken from where the command was started
 split: scene       # task=denotation: held-out scene groups, or participant
 folds: 5
+dev_folds: 0       # as in train.yaml: k >= 2 evaluates on development folds inside the training folds
 n_jobs: 2
 torch_threads: 1   # intra-op threads a process (as in train.yaml)
 run_dir: null      # task=denotation|generation: trained runs, one folder per model variant (trained first when missing)

@@ -17,6 +17,8 @@ defaults:
 seed: 0
 split: scene      # scene: held-out scene groups (honest on GRE3D3); participant: held-out people, as the paper
 folds: 5
+dev_folds: 0      # k >= 2: train and report on development folds inside each fold's training part (its units split
+                  # k ways, the first held out), never on its test part: what a setting is chosen on (sweeps do)
 fold_subset: null # e.g. [0] to train one fold
 n_jobs: 2         # folds trained in parallel processes (set 1 inside sweeps that already run jobs in parallel)
 torch_threads: 1  # intra-op threads a process: a scene's tensors are small (1 thread: 3x faster classifier scores than 2 on this machine)

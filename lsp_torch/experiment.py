@@ -110,7 +110,7 @@ def prepare(cfg: DictConfig) -> tuple[Corpus, dict[str, PerceivedScene], list[Fo
     corpus = corpus_from_cfg(cfg)
     if not corpus.examples:
         raise CorpusError(f"{corpus.root}: no usable description ({len(corpus.skipped)} rows skipped)")
-    folds = make_folds(corpus, cfg.split, int(cfg.folds), int(cfg.seed))
+    folds = make_folds(corpus, cfg.split, int(cfg.folds), int(cfg.seed), int(cfg.get("dev_folds") or 0))
     perceiver = perceiver_from_cfg(cfg)
     perceived = {sid: perceiver(scene) for sid, scene in corpus.scenes.items()}
     return corpus, perceived, folds
@@ -138,7 +138,8 @@ def _build_model(cfg: DictConfig, corpus: Corpus, fold: Fold, perceived: dict[st
 def _hparams(cfg: DictConfig) -> dict[str, Any]:
     return {
         "model": cfg.model.name, "determiners": cfg.model.determiners, "reading": cfg.model.reading,
-        "split": cfg.split, "segmentation": cfg.segmentation.mode, "seed": int(cfg.seed), "lr": float(cfg.trainer.lr),
+        "split": cfg.split, "dev_folds": int(cfg.get("dev_folds") or 0), "segmentation": cfg.segmentation.mode,
+        "seed": int(cfg.seed), "lr": float(cfg.trainer.lr),
         "l2": float(cfg.trainer.l2), "epochs": int(cfg.trainer.epochs), "beam": int(cfg.parser.beam),
         "k_train": int(cfg.model.k_train), "solver": cfg.solver.name, "data": cfg.data.name,
         "exclusivity": float(cfg.trainer.exclusivity.weight), "knowledge_loss": float(cfg.trainer.knowledge_loss),
@@ -245,8 +246,9 @@ def _train_locked(cfg: DictConfig, out: Path) -> dict[str, Any]:
         per_fold = Parallel(n_jobs=jobs)(delayed(_fold_job)(cfg, fold.index, out, parent, tokens) for fold in folds)
     else:
         per_fold = [train_fold(cfg, corpus, perceived, fold, out)[2] for fold in folds]
+    part = "development" if cfg.get("dev_folds") else "held-out"
     for result in per_fold:
-        log.info("fold %d: held-out accuracy %.3f (relational %.3f) on %d examples", result["fold"],
+        log.info("fold %d: %s accuracy %.3f (relational %.3f) on %d examples", result["fold"], part,
                  result["accuracy"], result["accuracy_relational"], result["examples"])  # fmt: skip
     n = sum(r["examples"] for r in per_fold)
     nr = sum(r["relational_examples"] for r in per_fold)
@@ -259,6 +261,7 @@ def _train_locked(cfg: DictConfig, out: Path) -> dict[str, Any]:
         "model": cfg.model.name,
         "split": cfg.split,
         "segmentation": cfg.segmentation.mode,
+        "dev_folds": int(cfg.get("dev_folds") or 0),  # > 0: every figure is on development folds, not test folds
     }
     fallbacks = sum(h.get("presupposition_relaxed", 0.0) for r in per_fold for h in r["history"][-1:])
     metrics["presupposition_relaxed_last_epoch"] = fallbacks
@@ -269,6 +272,6 @@ def _train_locked(cfg: DictConfig, out: Path) -> dict[str, Any]:
         tb.close()
     atomic_write_json(out / "metrics.json", metrics)
     atomic_write_json(out / "predictions.json", [p for r in per_fold for p in r["predictions"]])
-    log.info("held-out accuracy %.3f, relational %.3f (%s)", metrics[METRIC], metrics["accuracy_relational"],
+    log.info("%s accuracy %.3f, relational %.3f (%s)", part, metrics[METRIC], metrics["accuracy_relational"],
              json.dumps(metrics["per_fold"]))  # fmt: skip
     return metrics

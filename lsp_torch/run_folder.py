@@ -40,7 +40,7 @@ NOT_DECIDING = ("run_dir", "n_jobs", "torch_threads", "fold_subset", "paths", "l
 PATH_KEYS = ("data.root", "data.gold_lexicon")
 #: Keys added to the config after runs were saved, with the value that does what runs without them did: a
 #: saved run that lacks one matches a config that holds this value.
-ADDED_KEYS = {"model.soft_penalty": 1.0, "data.generator.scene.same_colour_stacks": 0.0,
+ADDED_KEYS = {"model.soft_penalty": 1.0, "dev_folds": 0, "data.generator.scene.same_colour_stacks": 0.0,
               "segmentation.depth.ransac_points": 4000, "segmentation.depth.floor_snap": 0.02,
               "segmentation.depth.touch_px": 5, "segmentation.depth.behind_overlap": 0.7,
               "trainer.exclusivity.weight": 0.0, "trainer.exclusivity.margin": 1.0,

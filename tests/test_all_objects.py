@@ -26,11 +26,11 @@ def _obj(i: int, type_: str, color: str, size: str) -> AnnotatedObject:
     return AnnotatedObject(f"o{i}", type_, color, size, (10 * i, 0, 8, 8))
 
 
-def _scene() -> Scene:
+def _scene(*more: tuple[str, str, str]) -> Scene:
     """Two small blue cubes, one on the red cube; a ball; a large blue cube next to the ball."""
     objects = (_obj(0, "ball", "green", "small"), _obj(1, "cube", "red", "large"), _obj(2, "cube", "blue", "small"),
                _obj(3, "cube", "blue", "small"), _obj(4, "cube", "blue", "large"))  # fmt: skip
-    relations = (("o2", "on-top-of", "o1"), ("o4", "next-to", "o0"))
+    relations = (("o2", "on-top-of", "o1"), ("o4", "next-to", "o0"), *more)
     return Scene("s", Path("s.png"), Path("s.png"), 60, 20, None, "o2", "g", objects, relations,
                  extra={"relations_complete": False})  # fmt: skip
 
@@ -70,6 +70,22 @@ def test_templates_are_unique_and_true_by_the_annotation(gold_lexicon_path: Path
                 named &= gold_category(scene, *gold.category([w]))  # type: ignore[misc]
             assert named.nonzero().flatten().tolist() == [landmark], row.text
         assert fits.nonzero().flatten().tolist() == [scene.object_index(row.object_id)], row.text
+
+
+def test_templates_use_only_words_the_corpus_uses(gold_lexicon_path: Path) -> None:
+    """The second small blue cube is behind the large one, but nobody in the corpus says "behind" (nor "green"):
+    it gets no description unless every word of the lexicon is allowed."""
+    scene = _scene(("o4", "in-front-of", "o3"))
+    surface = SurfaceForms.from_corpus(_corpus(scene), gold_lexicon_path)
+    assert "behind" not in surface.relations and ("color", "green") not in surface.values
+    assert surface.uses[("relation", "on-top-of")] == 4 and surface.uses[("size", "large")] == 1
+    got = describe_all(_corpus(scene), ["s"], surface, lambda sid, oid: True)
+    assert "o3" not in {r.object_id for r in got.rows} and [o for _, o, _ in got.skipped] == ["o3"]
+    every = SurfaceForms.from_corpus(_corpus(scene), gold_lexicon_path, min_uses=0)
+    texts = {r.object_id: r.text for r in describe_all(_corpus(scene), ["s"], every, lambda sid, oid: True).rows}
+    assert texts["o3"] == "the cube behind the big blue cube"
+    strict = SurfaceForms.from_corpus(_corpus(scene), gold_lexicon_path, min_uses=2)
+    assert ("size", "large") not in strict.values and strict.values[("size", "small")] == "small"
 
 
 def _features(rng: np.random.Generator, n: int) -> SceneFeatures:

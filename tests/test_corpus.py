@@ -6,6 +6,7 @@ from pathlib import Path
 import pytest
 
 from lsp_torch.data import CorpusError, load_corpus, make_folds
+from lsp_torch.errors import ConfigError
 from lsp_torch.perception.scene import Perceiver
 
 
@@ -91,6 +92,25 @@ def test_scene_folds_hold_out_whole_groups(gre3d3):
         test_groups = {gre3d3.scenes[gre3d3.examples[i].scene_id].group for i in f.test}
         assert not train_groups & test_groups
     assert make_folds(gre3d3, "scene", 5, seed=0) != make_folds(gre3d3, "scene", 5, seed=1)
+
+
+@pytest.mark.parametrize("split", ["scene", "participant"])
+def test_development_folds_lie_inside_the_training_part(gre3d3, split):
+    """Each development fold trains and tests on the fold's training part only, in disjoint units, and its
+    test part is a quarter of those units; the test folds themselves stay as they were."""
+    outer, dev = make_folds(gre3d3, split, 5, seed=0), make_folds(gre3d3, split, 5, seed=0, dev_folds=4)
+    assert make_folds(gre3d3, split, 5, seed=0, dev_folds=0) == outer
+    unit = (lambda i: gre3d3.scenes[gre3d3.examples[i].scene_id].group) if split == "scene" else (
+        lambda i: gre3d3.examples[i].participant)
+    for o, d in zip(outer, dev, strict=True):
+        assert set(d.train) | set(d.test) == set(o.train) and not set(d.test) & set(o.test)
+        assert not {unit(i) for i in d.train} & {unit(i) for i in d.test}
+        assert set(d.held_out) == {unit(i) for i in d.test}
+        units = len({unit(i) for i in o.train})
+        assert len(d.held_out) in (units // 4, units // 4 + 1)
+    assert [d.held_out for d in dev] != [d.held_out for d in make_folds(gre3d3, split, 5, seed=1, dev_folds=4)]
+    with pytest.raises(ConfigError, match="dev_folds=9: a fold of .* trains on 8 scene groups"):
+        make_folds(gre3d3, "scene", 5, seed=0, dev_folds=9)
 
 
 def test_other_corpus_in_layout_reads_the_same(tmp_path, gre3d3_root):

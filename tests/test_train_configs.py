@@ -13,6 +13,7 @@ from lsp_torch.config import PROJECT_ROOT
 from lsp_torch.experiment import model_settings, train, trainer_settings
 from lsp_torch.learning.model import ModelSettings
 from lsp_torch.learning.trainer import TrainerSettings
+from lsp_torch.run_folder import RunFolderError
 
 CONF = str(PROJECT_ROOT / "conf")
 
@@ -96,6 +97,24 @@ def test_hparams_search_composes():
     with initialize_config_dir(config_dir=CONF, version_base="1.3"):
         cfg = compose("train", overrides=["hparams_search=optuna"], return_hydra_config=True)
     assert "trainer.lr" in cfg.hydra.sweeper.params
+    assert cfg.dev_folds == 4  # a sweep chooses on development folds, never on the folds it reports
+
+
+def test_development_folds_train_and_report_inside_the_training_part(small_corpus, tmp_path):
+    """dev_folds=2 on two folds of four scene groups: fold 0 trains on one of its two training groups and
+    reports on the other; the two groups it holds out for testing appear nowhere."""
+    common = ["trainer=fast", "folds=2", "fold_subset=[0]", *on_corpus(small_corpus), "logger=none",
+              f"paths.cache_dir={tmp_path / 'cache'}"]  # fmt: skip
+    m = train(_cfg([*common, "dev_folds=2"]), tmp_path / "dev")
+    assert m["dev_folds"] == 2 and m["examples"] == 12
+    blob = torch.load(tmp_path / "dev" / "fold0" / "model.pt", weights_only=False)
+    test_run = train(_cfg(common), tmp_path / "test")
+    test_blob = torch.load(tmp_path / "test" / "fold0" / "model.pt", weights_only=False)
+    assert test_run["dev_folds"] == 0 and test_run["examples"] == 24
+    assert not set(blob["test_scenes"]) & set(test_blob["test_scenes"]) and len(blob["test_scenes"]) == 2
+    assert not set(blob["held_out"]) & set(test_blob["held_out"])
+    with pytest.raises(RunFolderError, match="dev_folds: saved 2, asked 0"):  # a development model never reports
+        train(_cfg(common), tmp_path / "dev")
 
 
 @pytest.mark.parametrize("model", GROUPS["model"])

@@ -1,8 +1,11 @@
 # @package _global_
-# python train.py -m hparams_search=optuna   (maximises held-out accuracy)
+# python train.py -m hparams_search=optuna   (maximises accuracy on development folds inside the training folds:
+# the folds a result is reported on are never looked at; evaluate the chosen setting with dev_folds=0 after)
 defaults:
   - override /hydra/sweeper: optuna
   - override /hydra/sweeper/sampler: tpe
+
+dev_folds: 4
 
 hydra:
   sweeper:

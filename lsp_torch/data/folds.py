@@ -2,6 +2,8 @@
 
 ``scene`` folds hold out whole scene groups (GRE3D3's mirror-image scenes share a group), so a model cannot
 pass by remembering where each scene's target is. ``participant`` folds hold out people, as the seed paper did.
+Development folds (``dev_folds``) lie inside each fold's training part: a setting chosen on them never saw the
+examples that fold reports.
 """
 
 from __future__ import annotations
@@ -27,8 +29,25 @@ class Fold:
     held_out: tuple[str, ...]  # the groups or participants held out
 
 
-def make_folds(corpus: Corpus, split: str = "scene", k: int = 5, seed: int = 0) -> list[Fold]:
-    """Split the examples into ``k`` folds by held-out scene groups or participants."""
+def _assign(counts: Counter, k: int, seed: int) -> dict:
+    """Each unit (scene group or participant) to one of ``k`` folds, balanced by example count."""
+    units = sorted(counts)
+    rng = np.random.default_rng(seed)
+    order = [units[i] for i in rng.permutation(len(units))]
+    # Greedy balancing by example count; ties broken by fold index so the result is deterministic.
+    load = [0] * k
+    assign: dict = {}
+    for unit in sorted(order, key=lambda u: -counts[u]):
+        f = min(range(k), key=lambda i: (load[i], i))
+        assign[unit] = f
+        load[f] += counts[unit]
+    return assign
+
+
+def make_folds(corpus: Corpus, split: str = "scene", k: int = 5, seed: int = 0, dev_folds: int = 0) -> list[Fold]:
+    """Split the examples into ``k`` folds by held-out scene groups or participants. With ``dev_folds`` >= 2
+    each fold becomes its development fold: the training part's units split ``dev_folds`` ways, the first
+    held out (``test``) and the rest trained on, so the fold's own test examples are in neither."""
     if split == "scene":
         keys = [corpus.scenes[e.scene_id].group for e in corpus.examples]
     elif split == "participant":
@@ -37,22 +56,29 @@ def make_folds(corpus: Corpus, split: str = "scene", k: int = 5, seed: int = 0) 
         raise ConfigError(f"split={split!r}: must be one of {', '.join(SPLITS)}")
     counts = Counter(keys)
     units = sorted(counts)
+    unit_name = "scene groups" if split == "scene" else "participants"
     if k < 2 or k > len(units):
-        unit = "scene groups" if split == "scene" else "participants"
-        raise ConfigError(f"folds={k}: {corpus.root} has {len(units)} {unit}, so folds must be 2 to {len(units)}")
-    rng = np.random.default_rng(seed)
-    order = [units[i] for i in rng.permutation(len(units))]
-    # Greedy balancing by example count; ties broken by fold index so the result is deterministic.
-    load = [0] * k
-    assign: dict[str, int] = {}
-    for unit in sorted(order, key=lambda u: -counts[u]):
-        f = min(range(k), key=lambda i: (load[i], i))
-        assign[unit] = f
-        load[f] += counts[unit]
+        raise ConfigError(f"folds={k}: {corpus.root} has {len(units)} {unit_name}, so folds must be 2 to {len(units)}")
+    assign = _assign(counts, k, seed)
     folds = []
     for f in range(k):
         test = tuple(i for i, key in enumerate(keys) if assign[key] == f)
         train = tuple(i for i, key in enumerate(keys) if assign[key] != f)
         held = tuple(sorted((u for u in units if assign[u] == f), key=str))
         folds.append(Fold(index=f, train=train, test=test, held_out=held))
-    return folds
+    if not dev_folds:
+        return folds
+    inner = len(units) - max(len(f.held_out) for f in folds)
+    if dev_folds < 2 or dev_folds > inner:
+        raise ConfigError(f"dev_folds={dev_folds}: a fold of {corpus.root} trains on {inner} {unit_name}, so "
+                          f"dev_folds must be 2 to {inner} (0: no development folds)")  # fmt: skip
+    return [_development(f, keys, dev_folds, seed) for f in folds]
+
+
+def _development(fold: Fold, keys: list, k: int, seed: int) -> Fold:
+    """The development fold inside ``fold``'s training part (seeded by the fold, so folds differ)."""
+    assign = _assign(Counter(keys[i] for i in fold.train), k, seed * 1000 + fold.index)
+    test = tuple(i for i in fold.train if assign[keys[i]] == 0)
+    train = tuple(i for i in fold.train if assign[keys[i]] != 0)
+    held = tuple(sorted((u for u, f in assign.items() if f == 0), key=str))
+    return Fold(index=fold.index, train=train, test=test, held_out=held)

@@ -7,7 +7,9 @@ annotation: the shortest of type, colour + type, size + type, size + colour + ty
 only; else the shortest such phrase with a relation of the annotation to a landmark that has a unique phrase of
 its own ("the red cube next to the small green ball"); else it is skipped (and counted). The words are the forms
 the corpus's people use most for each value and relation (``gold_lexicon.json`` maps forms to values: this is
-the evaluation side). Each description is grounded as a held-out description is, and scored against the
+the evaluation side); a value or relation its people name fewer than ``min_uses`` times has no word, so no
+template asks for a word the corpus never teaches (GRE3D3's people never say "behind" or "below": the cube under
+a ball has no description there). Each description is grounded as a held-out description is, and scored against the
 object's segment.
 """
 
@@ -36,13 +38,16 @@ _WORD = re.compile(r"[^\W\d_]+(?:-[^\W\d_]+)*")
 
 @dataclass(frozen=True)
 class SurfaceForms:
-    """The form people use most for each attribute value and relation of a corpus."""
+    """The form people use most for each attribute value and relation of a corpus, for those they use at all."""
 
     values: dict[tuple[str, str], str]  # (attribute, value) -> word
     relations: dict[str, str]  # relation -> phrase
+    uses: dict[tuple[str, str], int] = field(default_factory=dict)  # (attribute or "relation", value) -> uses
 
     @classmethod
-    def from_corpus(cls, corpus: Corpus, gold_lexicon: str | Path) -> SurfaceForms:
+    def from_corpus(cls, corpus: Corpus, gold_lexicon: str | Path, min_uses: int = 1) -> SurfaceForms:
+        """``min_uses``: how often the corpus's descriptions must name a value or relation (any of its forms)
+        for templates to use it; 0 keeps every one the lexicon lists."""
         data = json.loads(Path(gold_lexicon).read_text(encoding="utf-8"))
         forms: dict[tuple[str, ...], tuple[str, str]] = {}  # token sequence -> (kind, key)
         for attr in ATTRIBUTES:
@@ -72,9 +77,15 @@ class SurfaceForms:
             ranked = sorted(candidates, key=lambda w: (-seen[w.lower()], w))
             return ranked[0].lower()
 
-        values = {(a, v): best((a, v), ws) for a in ATTRIBUTES for v, ws in data.get(a, {}).items()}
-        relations = {r: best(("relation", r), ps) for r, ps in data.get("relation", {}).items()}
-        return cls(values, relations)
+        uses = {key: sum(c.values()) for key, c in counts.items()}
+
+        def named(key: tuple[str, str]) -> bool:
+            return uses.get(key, 0) >= min_uses
+
+        values = {(a, v): best((a, v), ws) for a in ATTRIBUTES for v, ws in data.get(a, {}).items() if named((a, v))}
+        relations = {r: best(("relation", r), ps) for r, ps in data.get("relation", {}).items()
+                     if named(("relation", r))}  # fmt: skip
+        return cls(values, relations, uses)
 
     def phrase(self, obj: Any, attrs: Sequence[str]) -> str | None:
         """The noun phrase for these attributes of an annotated object (None when a value has no word)."""

@@ -50,7 +50,8 @@ def _variant_cfg(cfg: DictConfig, variant: str, by_generator: bool = False) -> D
     (``task.train_overrides`` come last). The corpus is named by its folder, or with ``by_generator`` a
     generated corpus by its generator settings, as a ``train.py`` run names it."""
     overrides = [f"model={variant}", f"split={cfg.split}", f"seed={cfg.seed}", f"folds={cfg.folds}",
-                 f"segmentation={cfg.segmentation.mode}", f"data={cfg.data.name}",
+                 f"dev_folds={int(cfg.get('dev_folds') or 0)}", f"segmentation={cfg.segmentation.mode}",
+                 f"data={cfg.data.name}",
                  f"paths.cache_dir={resolve_path(cfg.paths.cache_dir)}", f"solver={cfg.solver.name}",
                  f"n_jobs={cfg.n_jobs}", f"torch_threads={cfg.torch_threads}"]  # fmt: skip
     if by_generator and cfg.data.get("generator") is not None and cfg.data.get("root") is None:
@@ -155,9 +156,10 @@ def _templated_instances(rows: list[Templated], perceived: dict) -> list[Instanc
 class _AllObjects:
     """Rows of the all-objects evaluation, filled fold by fold, with each model's answers."""
 
-    def __init__(self, corpus: Corpus, perceived: dict, gold_lexicon: Path, names: list[str]) -> None:
+    def __init__(self, corpus: Corpus, perceived: dict, gold_lexicon: Path, names: list[str],
+                 min_uses: int = 1) -> None:  # fmt: skip
         self.corpus, self.perceived = corpus, perceived
-        self.surface = SurfaceForms.from_corpus(corpus, gold_lexicon)
+        self.surface = SurfaceForms.from_corpus(corpus, gold_lexicon, min_uses)
         self.targets = target_of(corpus)
         self.rows: list[Templated] = []
         self.folds: list[int] = []
@@ -200,7 +202,8 @@ class _AllObjects:
         }
         out["no_segment"] = sum(1 for *_, why in self.skipped if why == "no segment")
         out["surface_forms"] = {"values": {f"{a}={v}": w for (a, v), w in self.surface.values.items()},
-                                "relations": self.surface.relations}  # fmt: skip
+                                "relations": self.surface.relations,
+                                "uses": {"=".join(k): n for k, n in sorted(self.surface.uses.items())}}  # fmt: skip
         segments = [self.perceived[r.scene_id].segment_of(r.object_id) for r in self.rows]
         rows = zip(self.rows, is_target, self.folds, segments, strict=True)
         out["rows"] = [{"scene": r.scene_id, "object": r.object_id, "text": r.text, "relational": r.relational,
@@ -240,7 +243,8 @@ def denotation_task(cfg: DictConfig) -> dict:
     t1: dict[str, list[float]] = {v: [] for v in [*variants, "no_language", "random", "memorise"]}
     t2: dict[str, list[float]] = {v: [] for v in [*variants, "svm", "no_language", "random"]}
     rel: dict[str, list[tuple[float, int]]] = {v: [] for v in variants}
-    every = _AllObjects(corpus, perceived, gold_lexicon_path(cfg), [*variants, "no_language", "random"])
+    every = _AllObjects(corpus, perceived, gold_lexicon_path(cfg), [*variants, "no_language", "random"],
+                        int(cfg.task.get("min_uses", 1)))
     sizes: list[int] = []
     probes = ProbePool()
     for fold in folds:
@@ -279,6 +283,7 @@ def denotation_task(cfg: DictConfig) -> dict:
     report["all_objects"] = every.report()
     report.update({
         "split": cfg.split,
+        "dev_folds": int(cfg.get("dev_folds") or 0),  # > 0: every figure is on development folds
         "segmentation": cfg.segmentation.mode,
         "examples": sum(sizes),
         "probes": probes.report() if tables else {},

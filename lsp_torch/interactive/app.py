@@ -308,7 +308,8 @@ def _start_model(cfg: DictConfig, source: SceneSource) -> tuple[LSPModel, list[s
         blob = torch.load(path, weights_only=False)
         run_cfg = OmegaConf.create(blob["config"])
         corpus = corpus_from_cfg(run_cfg)
-        fold = make_folds(corpus, run_cfg.split, int(run_cfg.folds), int(run_cfg.seed))[int(cfg.fold)]
+        fold = make_folds(corpus, run_cfg.split, int(run_cfg.folds), int(run_cfg.seed),
+                          int(run_cfg.get("dev_folds") or 0))[int(cfg.fold)]
         return LSPModel.from_state_dict(blob["model"], cfg.solver.name), [corpus.examples[i].text for i in fold.train]
     feats = [source.get(i).perceived.features for i in range(min(len(source), 50))]
     norm = FeatureNormalizer.fit(feats, block_powers(cfg))
