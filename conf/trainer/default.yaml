@@ -21,6 +21,10 @@ explanation_labels:  # the gold explanation's instances as labels: relied on tru
   unlabelled: 0.1    # weight of an instance the explanation neither relies on nor rules out
   referent_words: true  # label the referent's own words too (false: a landmark's only)
   warmup: 0          # epochs trained without the labels first
+shape_bias:          # object nouns do not read these category features (lsp_torch/learning/shape_bias.py)
+  ignore: []         # geometry feature names or blocks; []: off, the paper's learner. Size and place:
+                     # [area, width, height, centre_x, centre_y, left, top, right, bottom, area_vs_largest,
+                     #  height_vs_tallest, width_vs_widest] (conf/experiment/shape_bias.yaml)
 average: false       # keep the running average of the parameters over all steps (averaged subgradient)
 resume: false        # continue an interrupted run from its last checkpoint
 overwrite: false     # train anew where the run folder already holds a fold (of any config); else it must match

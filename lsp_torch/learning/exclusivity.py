@@ -42,7 +42,7 @@ from lsp_torch.semantics.lexicon import NOUN_TAGS, Lexicon
 from lsp_torch.semantics.notation import predicate_name
 from lsp_torch.semantics.phrases import noun_phrases
 
-__all__ = ["ExclusivitySettings", "ExclusivityPrior", "exclusive_pairs"]
+__all__ = ["ExclusivitySettings", "ExclusivityPrior", "exclusive_pairs", "object_nouns"]
 
 @dataclass(frozen=True)
 class ExclusivitySettings:
@@ -80,13 +80,17 @@ def _said_of(instances: Iterable[Instance], lexicon: Lexicon) -> tuple[list[Coun
     return list(objects.values()), uses, pos
 
 
-def exclusive_pairs(instances: Sequence[Instance], lexicon: Lexicon, settings: ExclusivitySettings
-                    ) -> list[tuple[str, str]]:  # fmt: skip
-    """The exclusive category-predicate pairs of a training set (sorted, ``a < b`` in each)."""
-    said, uses, pos = _said_of(instances, lexicon)
+def object_nouns(instances: Sequence[Instance], lexicon: Lexicon, settings: ExclusivitySettings) -> set[str]:
+    """The category predicates of a training set that are object nouns (by the rule above)."""
+    _, uses, pos = _said_of(instances, lexicon)
+    return _object_nouns(instances, uses, pos, settings)[0]
+
+
+def _object_nouns(instances: Sequence[Instance], uses: Counter, pos: dict[str, Counter], settings: ExclusivitySettings
+                  ) -> tuple[set[str], list[tuple[str, list[str], bool]]]:  # fmt: skip
+    """Object nouns, and every noun phrase's (head, modifiers before it, "of" after it)."""
     m = settings.min_count
     tag = {p: c.most_common(1)[0][0] for p, c in pos.items()}
-    adjectives = {p for p, t in tag.items() if t == "ADJ" and uses[p] >= m}
     heads: list[tuple[str, list[str], bool]] = []  # (head noun, the modifiers before it, "of" after it)
     for inst in instances:
         for start, end in noun_phrases(inst.tokens):
@@ -106,7 +110,17 @@ def exclusive_pairs(instances: Sequence[Instance], lexicon: Lexicon, settings: E
         modifier = headed[p] < (1 - share) * uses[p]  # "orange" of "the orange mug", tagged a proper noun
         return not (function_word or modifier) and headed[p] >= m
 
-    nouns = {p for p in tag if object_noun(p)}
+    return {p for p in tag if object_noun(p)}, heads
+
+
+def exclusive_pairs(instances: Sequence[Instance], lexicon: Lexicon, settings: ExclusivitySettings
+                    ) -> list[tuple[str, str]]:  # fmt: skip
+    """The exclusive category-predicate pairs of a training set (sorted, ``a < b`` in each)."""
+    said, uses, pos = _said_of(instances, lexicon)
+    m = settings.min_count
+    tag = {p: c.most_common(1)[0][0] for p, c in pos.items()}
+    adjectives = {p for p, t in tag.items() if t == "ADJ" and uses[p] >= m}
+    nouns, heads = _object_nouns(instances, uses, pos, settings)
     of_objects = Counter(a for h, mods, _ in heads if h in nouns for a in set(mods))
     adjectives = {a for a in adjectives if of_objects[a] >= m}
     in_phrase: Counter = Counter()

@@ -30,10 +30,11 @@ from lsp_torch.errors import InputError, first_line
 from lsp_torch.inference.ilp import ProblemKind
 from lsp_torch.io import atomic_torch_save
 from lsp_torch.learning.data import Instance
-from lsp_torch.learning.exclusivity import ExclusivityPrior, ExclusivitySettings, exclusive_pairs
+from lsp_torch.learning.exclusivity import ExclusivityPrior, ExclusivitySettings, exclusive_pairs, object_nouns
 from lsp_torch.learning.explanation_labels import ExplanationLabelSettings, explanation_label_loss
 from lsp_torch.learning.knowledge_loss import KnowledgeLoss
 from lsp_torch.learning.model import Candidate, InferenceStats, LSPModel
+from lsp_torch.learning.shape_bias import ShapeBiasSettings, hold_at_zero, noun_feature_mask
 from lsp_torch.perception.features import SceneFeatures
 
 __all__ = ["TrainerSettings", "Trainer", "EpochLogger", "Step", "evaluate_instances", "hinge_terms", "subgradient_step"]
@@ -66,6 +67,7 @@ class TrainerSettings:
     exclusivity: ExclusivitySettings = ExclusivitySettings()  # words that never describe one object
     knowledge_loss: float = 0.0  # weight of the gold knowledge base in the loss (0: the root's denotation only)
     explanation_labels: ExplanationLabelSettings = ExplanationLabelSettings()  # what the gold explanation says
+    shape_bias: ShapeBiasSettings = ShapeBiasSettings()  # category features object nouns do not read
 
 
 class EpochLogger(Protocol):
@@ -328,6 +330,13 @@ class Trainer:
             log.info("%s: %d exclusive word pairs: %s", description, len(pairs),
                      ", ".join(f"{a}/{b}" for a, b in pairs))  # fmt: skip
             prior = ExclusivityPrior(pairs, model.grounding.cat_index, s.exclusivity)
+        held = None
+        if s.shape_bias.ignore and train:
+            nouns = object_nouns(train, model.lexicon, s.exclusivity)
+            held = noun_feature_mask(model.grounding, nouns, features[train[0].scene_id].cat_blocks, s.shape_bias)
+            log.info("%s: shape bias on %s (%d weights held at zero)", description, ", ".join(sorted(nouns)),
+                     int(held.sum()))  # fmt: skip
+            hold_at_zero(model.grounding, held)
         for epoch in range(self.start_epoch, s.epochs):
             t0 = time.perf_counter()
             if epoch == self.start_epoch or epoch % s.reparse_every == 0:
@@ -343,6 +352,8 @@ class Trainer:
                 step = subgradient_step(model, self.optimizer, batch, partial(_cached, cands), features.__getitem__,
                                         s.l2, stats, prior if epoch >= s.exclusivity.warmup else None,
                                         s.knowledge_loss, labels)  # fmt: skip
+                if held is not None:
+                    hold_at_zero(model.grounding, held)
                 if s.average:
                     self._accumulate()
                 total_loss += step.hinge * step.weight
