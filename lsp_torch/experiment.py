@@ -145,7 +145,7 @@ def _hparams(cfg: DictConfig) -> dict[str, Any]:
         "exclusivity": float(cfg.trainer.exclusivity.weight), "knowledge_loss": float(cfg.trainer.knowledge_loss),
         "explanation_labels.relations": float(cfg.trainer.explanation_labels.relations),
         "explanation_labels.categories": float(cfg.trainer.explanation_labels.categories),
-        "shape_bias": ",".join(cfg.trainer.shape_bias.ignore),
+        "shape_bias": ",".join(cfg.trainer.shape_bias.ignore), "object_kind": float(cfg.trainer.object_kind.weight),
     }  # fmt: skip
 
 

@@ -25,6 +25,9 @@ shape_bias:          # object nouns do not read these category features (lsp_tor
   ignore: []         # geometry feature names or blocks; []: off, the paper's learner. Size and place:
                      # [area, width, height, centre_x, centre_y, left, top, right, bottom, area_vs_largest,
                      #  height_vs_tallest, width_vs_widest] (conf/experiment/shape_bias.yaml)
+object_kind:         # some object noun is true of every segment of a training scene (lsp_torch/learning/object_kind.py)
+  weight: 0.0        # 0: off, the paper's learner
+  margin: 1.0
 average: false       # keep the running average of the parameters over all steps (averaged subgradient)
 resume: false        # continue an interrupted run from its last checkpoint
 overwrite: false     # train anew where the run folder already holds a fold (of any config); else it must match

@@ -34,6 +34,7 @@ from lsp_torch.learning.exclusivity import ExclusivityPrior, ExclusivitySettings
 from lsp_torch.learning.explanation_labels import ExplanationLabelSettings, explanation_label_loss
 from lsp_torch.learning.knowledge_loss import KnowledgeLoss
 from lsp_torch.learning.model import Candidate, InferenceStats, LSPModel
+from lsp_torch.learning.object_kind import ObjectKindPrior, ObjectKindSettings
 from lsp_torch.learning.shape_bias import ShapeBiasSettings, hold_at_zero, noun_feature_mask
 from lsp_torch.perception.features import SceneFeatures
 
@@ -68,6 +69,7 @@ class TrainerSettings:
     knowledge_loss: float = 0.0  # weight of the gold knowledge base in the loss (0: the root's denotation only)
     explanation_labels: ExplanationLabelSettings = ExplanationLabelSettings()  # what the gold explanation says
     shape_bias: ShapeBiasSettings = ShapeBiasSettings()  # category features object nouns do not read
+    object_kind: ObjectKindSettings = ObjectKindSettings()  # some object noun is true of every segment
 
 
 class EpochLogger(Protocol):
@@ -126,6 +128,14 @@ def hinge_terms(
     extra = None if labels is None else explanation_label_loss(gold, cat, rel, model.grounding.cat_index,
                                                                 model.grounding.rel_index, labels)  # fmt: skip
     return hinge if extra is None else hinge + extra
+
+
+def _priors(*priors: Callable[[torch.Tensor], torch.Tensor] | None) -> Callable[[torch.Tensor], torch.Tensor] | None:
+    """The sum of the priors on a scene's category scores that are on (None when none is)."""
+    on = [p for p in priors if p is not None]
+    if len(on) <= 1:
+        return on[0] if on else None
+    return lambda cat: torch.stack([p(cat) for p in on]).sum()
 
 
 def _cached(cands: dict[tuple, list[Candidate]], inst: Instance) -> list[Candidate]:
@@ -330,13 +340,17 @@ class Trainer:
             log.info("%s: %d exclusive word pairs: %s", description, len(pairs),
                      ", ".join(f"{a}/{b}" for a, b in pairs))  # fmt: skip
             prior = ExclusivityPrior(pairs, model.grounding.cat_index, s.exclusivity)
-        held = None
+        held = kinds = None
+        uses_nouns = bool(s.shape_bias.ignore) or s.object_kind.weight > 0
+        nouns = object_nouns(train, model.lexicon, s.exclusivity) if uses_nouns else set()
         if s.shape_bias.ignore and train:
-            nouns = object_nouns(train, model.lexicon, s.exclusivity)
             held = noun_feature_mask(model.grounding, nouns, features[train[0].scene_id].cat_blocks, s.shape_bias)
             log.info("%s: shape bias on %s (%d weights held at zero)", description, ", ".join(sorted(nouns)),
                      int(held.sum()))  # fmt: skip
             hold_at_zero(model.grounding, held)
+        if s.object_kind.weight > 0:
+            kinds = ObjectKindPrior(nouns, model.grounding.cat_index, s.object_kind)
+            log.info("%s: every segment is one of %s", description, ", ".join(kinds.nouns))
         for epoch in range(self.start_epoch, s.epochs):
             t0 = time.perf_counter()
             if epoch == self.start_epoch or epoch % s.reparse_every == 0:
@@ -350,7 +364,7 @@ class Trainer:
                 batch = [train[i] for i in order[start : start + s.batch_size]]
                 labels = s.explanation_labels if epoch >= s.explanation_labels.warmup else None
                 step = subgradient_step(model, self.optimizer, batch, partial(_cached, cands), features.__getitem__,
-                                        s.l2, stats, prior if epoch >= s.exclusivity.warmup else None,
+                                        s.l2, stats, _priors(prior if epoch >= s.exclusivity.warmup else None, kinds),
                                         s.knowledge_loss, labels)  # fmt: skip
                 if held is not None:
                     hold_at_zero(model.grounding, held)

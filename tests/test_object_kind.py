@@ -1,0 +1,88 @@
+"""Every object is of some kind: a landmark noun learned only from cubes that carry a ball is still true of a bare
+cube, where the paper's learner leaves it near zero; the prior pushes only each segment's best noun."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from lsp_torch.learning.data import Instance
+from lsp_torch.learning.model import LSPModel, ModelSettings
+from lsp_torch.learning.normalizer import FeatureNormalizer
+from lsp_torch.learning.object_kind import ObjectKindPrior, ObjectKindSettings
+from lsp_torch.learning.trainer import Trainer, TrainerSettings, evaluate_instances
+from lsp_torch.perception.features import SceneFeatures
+from lsp_torch.semantics.lexicon import induce_lexicon
+from lsp_torch.semantics.tokens import tokenize
+
+#: shape (round, square) and "something rests on it", the cue a landmark cube always has in the training scenes
+BLOCKS = {"hog": slice(0, 2), "color": slice(2, 3)}
+
+
+def _scene(objects: list[tuple[str, bool]], on: tuple[int, int] | None, rng: np.random.Generator) -> SceneFeatures:
+    n = len(objects)
+    cat = rng.normal(size=(n, 3)) * 0.3
+    for e, (shape, carries) in enumerate(objects):
+        cat[e, ("ball", "cube").index(shape)] += 0.4
+        cat[e, 2] += 2.0 * carries
+    rel = rng.normal(size=(n, n, 2)) * 0.1
+    if on is not None:
+        rel[on[0], on[1], 0] += 1.0
+    boxes = torch.tensor([[20.0 * e, 0, 10, 10] for e in range(n)])
+    return SceneFeatures(torch.tensor(cat, dtype=torch.float32), torch.tensor(rel, dtype=torch.float32), boxes,
+                         (100, 100), BLOCKS)  # fmt: skip
+
+
+def _instance(sid: str, text: str, target: int, n: int) -> Instance:
+    gold = np.zeros(n, dtype=bool)
+    gold[target] = True
+    return Instance(text, tokenize(text), sid, gold, target, 1, False, ())
+
+
+def _train(kind: ObjectKindSettings) -> tuple[LSPModel, dict[str, SceneFeatures], list[Instance]]:
+    """People point at a ball resting on a cube and name the cube only as its landmark."""
+    rng = np.random.default_rng(0)
+    scenes, instances = {}, []
+    for k in range(24):
+        sid = str(k)
+        scenes[sid] = _scene([("ball", False), ("cube", True)], (0, 1), rng)
+        instances.append(_instance(sid, "the ball on the cube", 0, 2))
+    lex = induce_lexicon([i.text for i in instances], "lsp_det")
+    model = LSPModel(lex, FeatureNormalizer.fit(scenes.values()), 3, 2, ModelSettings(determiners="lsp_det"), "lp",
+                     seed=0, init_scale=0.1)  # fmt: skip
+    settings = TrainerSettings(epochs=8, lr=0.3, l2=1e-3, progress=False, eval_every=0, object_kind=kind)
+    Trainer(model, settings).fit(instances, scenes)
+    return model, scenes, instances
+
+
+def _bare_cubes_named(model: LSPModel) -> float:
+    """Share of held-out bare cubes (nothing on them) that "cube" is true of."""
+    rng = np.random.default_rng(1)
+    hits = []
+    for _ in range(10):
+        with torch.no_grad():
+            cat, _ = model.scene_scores(_scene([("ball", False), ("cube", False)], None, rng))
+        hits.append(float(cat[model.grounding.cat_index["cube"], 1]) > 0)
+    return float(np.mean(hits))
+
+
+def test_a_landmark_noun_names_objects_nobody_pointed_at() -> None:
+    model, scenes, instances = _train(ObjectKindSettings(weight=1.0))
+    assert evaluate_instances(model, instances, scenes)["accuracy"] == 1.0
+    assert _bare_cubes_named(model) >= 0.9
+    paper, _, _ = _train(ObjectKindSettings())
+    assert _bare_cubes_named(paper) <= 0.5
+
+
+def test_the_prior_pushes_only_each_segments_best_noun() -> None:
+    index = {"ball": 0, "cube": 1, "small": 2}
+    prior = ObjectKindPrior({"ball", "cube", "table"}, index, ObjectKindSettings(weight=2.0, margin=1.0))
+    assert prior.nouns == ["ball", "cube"]  # a noun with no classifier is left out
+    scores = torch.tensor([[0.2, -1.0, 3.0], [-0.5, 0.4, 0.0], [5.0, 5.0, -2.0]], requires_grad=True)
+    loss = prior(scores)
+    assert torch.isclose(loss, torch.tensor(2.0 * (0.8 + 0.6 + 0.0) / 3))
+    loss.backward()
+    grad = scores.grad
+    assert grad[0, 0] < 0 and grad[1, 1] < 0  # the best noun of segments 0 and 1 is pushed up
+    assert grad[1, 0] == 0 and grad[0, 1] == 0 and grad[2].abs().sum() == 0  # not the others, not "small"
+    assert grad[:, 2].abs().sum() == 0  # segment 2 has a noun above the margin
