@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import torch
+from toy_scenes import pointed, toy_features
 
 from lsp_torch.learning.data import Instance
 from lsp_torch.learning.model import LSPModel, ModelSettings
@@ -13,7 +14,6 @@ from lsp_torch.learning.object_kind import ObjectKindPrior, ObjectKindSettings
 from lsp_torch.learning.trainer import Trainer, TrainerSettings, evaluate_instances
 from lsp_torch.perception.features import SceneFeatures
 from lsp_torch.semantics.lexicon import induce_lexicon
-from lsp_torch.semantics.tokens import tokenize
 
 #: shape (round, square) and "something rests on it", the cue a landmark cube always has in the training scenes
 BLOCKS = {"hog": slice(0, 2), "color": slice(2, 3)}
@@ -28,15 +28,8 @@ def _scene(objects: list[tuple[str, bool]], on: tuple[int, int] | None, rng: np.
     rel = rng.normal(size=(n, n, 2)) * 0.1
     if on is not None:
         rel[on[0], on[1], 0] += 1.0
-    boxes = torch.tensor([[20.0 * e, 0, 10, 10] for e in range(n)])
-    return SceneFeatures(torch.tensor(cat, dtype=torch.float32), torch.tensor(rel, dtype=torch.float32), boxes,
-                         (100, 100), BLOCKS)  # fmt: skip
+    return toy_features(cat, rel, BLOCKS)
 
-
-def _instance(sid: str, text: str, target: int, n: int) -> Instance:
-    gold = np.zeros(n, dtype=bool)
-    gold[target] = True
-    return Instance(text, tokenize(text), sid, gold, target, 1, False, ())
 
 
 def _train(kind: ObjectKindSettings) -> tuple[LSPModel, dict[str, SceneFeatures], list[Instance]]:
@@ -46,7 +39,7 @@ def _train(kind: ObjectKindSettings) -> tuple[LSPModel, dict[str, SceneFeatures]
     for k in range(24):
         sid = str(k)
         scenes[sid] = _scene([("ball", False), ("cube", True)], (0, 1), rng)
-        instances.append(_instance(sid, "the ball on the cube", 0, 2))
+        instances.append(pointed(sid, "the ball on the cube", 0, 2))
     lex = induce_lexicon([i.text for i in instances], "lsp_det")
     model = LSPModel(lex, FeatureNormalizer.fit(scenes.values()), 3, 2, ModelSettings(determiners="lsp_det"), "lp",
                      seed=0, init_scale=0.1)  # fmt: skip

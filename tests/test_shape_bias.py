@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+from toy_scenes import pointed, toy_features
 
 from lsp_torch.errors import ConfigError
 from lsp_torch.learning.data import Instance
@@ -15,7 +16,6 @@ from lsp_torch.learning.shape_bias import ShapeBiasSettings, noun_feature_mask
 from lsp_torch.learning.trainer import Trainer, TrainerSettings, evaluate_instances
 from lsp_torch.perception.features import GEOMETRY_NAMES, SceneFeatures
 from lsp_torch.semantics.lexicon import induce_lexicon
-from lsp_torch.semantics.tokens import tokenize
 
 SIZE = ("area", "width", "height", "area_vs_largest", "height_vs_tallest", "width_vs_widest")
 BLOCKS = {"hog": slice(0, 2), "color": slice(2, 4), "geometry": slice(4, 4 + len(GEOMETRY_NAMES))}
@@ -31,15 +31,8 @@ def _scene(objects: list[tuple[str, str]], rng: np.random.Generator) -> SceneFea
         for name in SIZE:
             cat[e, BLOCKS["geometry"].start + GEOMETRY_NAMES.index(name)] += float(size == "large")
     rel = rng.normal(size=(n, n, 2)) * 0.1
-    boxes = torch.tensor([[20.0 * e, 0, 10, 10] for e in range(n)])
-    return SceneFeatures(torch.tensor(cat, dtype=torch.float32), torch.tensor(rel, dtype=torch.float32), boxes,
-                         (100, 100), BLOCKS)  # fmt: skip
+    return toy_features(cat, rel, BLOCKS)
 
-
-def _instance(sid: str, text: str, target: int, n: int) -> Instance:
-    gold = np.zeros(n, dtype=bool)
-    gold[target] = True
-    return Instance(text, tokenize(text), sid, gold, target, 1, False, ())
 
 
 def _world(seed: int = 0) -> tuple[dict[str, SceneFeatures], list[Instance]]:
@@ -54,7 +47,7 @@ def _world(seed: int = 0) -> tuple[dict[str, SceneFeatures], list[Instance]]:
         sid = str(k)
         scenes[sid] = _scene(objects, rng)
         text = f"the small {shape}" if large == shape else f"the {shape}"
-        instances.append(_instance(sid, text, 0, 3))
+        instances.append(pointed(sid, text, 0, 3))
     return scenes, instances
 
 
@@ -72,7 +65,7 @@ def _large_ball_found(model: LSPModel) -> float:
     """Accuracy of "the ball" on ten held-out scenes of one large ball between two small cubes."""
     rng = np.random.default_rng(1)
     test = {str(i): _scene([("cube", "small"), ("ball", "large"), ("cube", "small")], rng) for i in range(10)}
-    return evaluate_instances(model, [_instance(sid, "the ball", 1, 3) for sid in test], test)["accuracy"]
+    return evaluate_instances(model, [pointed(sid, "the ball", 1, 3) for sid in test], test)["accuracy"]
 
 
 def test_a_noun_learned_from_small_objects_names_the_large_one() -> None:
