@@ -132,6 +132,8 @@ def validate_train_cfg(cfg: DictConfig) -> None:
         _checked(cfg, key, int, 0)
     _checked(cfg, "trainer.lr", float, 0, strict_low=True)
     _checked(cfg, "trainer.l2", float, 0)
+    if OmegaConf.select(cfg, "trainer.l2_relations") is not None:
+        _checked(cfg, "trainer.l2_relations", float, 0)
     _checked(cfg, "trainer.optimizer", str, choices=("sgd", "adagrad", "adam"))
     subset = cfg.get("fold_subset")
     if subset is not None:

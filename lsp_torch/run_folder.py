@@ -50,6 +50,7 @@ ADDED_KEYS = {"model.soft_penalty": 1.0, "dev_folds": 0, "data.generator.scene.s
               "trainer.explanation_labels.margin": 1.0, "trainer.explanation_labels.unlabelled": 0.1,
               "trainer.explanation_labels.referent_words": True, "trainer.explanation_labels.warmup": 0,
               "trainer.shape_bias.ignore": [], "trainer.object_kind.weight": 0.0, "trainer.object_kind.margin": 1.0,
+              "trainer.l2_relations": None, "trainer.exclusivity.relations": 0.0,
               "data.generator.render.table_albedo": [0.62, 0.56, 0.47], "data.generator.render.depth": True,
               "features.mask_relations": False, "features.mask_contact_px": 3,
               # the stack split (session 13): RGB-D runs from before it saw same-coloured stacks as one segment

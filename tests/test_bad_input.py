@@ -108,6 +108,7 @@ CONFIG_CASES = [
     ("trainer.epochs=abc", r"trainer\.epochs='abc': must be an integer >= 1"),
     ("trainer.lr=0", r"trainer\.lr=0: must be a number > 0"),
     ("trainer.l2=-1", r"trainer\.l2=-1: must be a number >= 0"),
+    ("trainer.l2_relations=-1", r"trainer\.l2_relations=-1: must be a number >= 0"),
     ("trainer.optimizer=lbfgs", r"trainer\.optimizer='lbfgs': must be one of sgd, adagrad, adam"),
     ("folds=1", r"folds=1: must be an integer >= 2"),
     ("n_jobs=0", r"n_jobs=0: must be an integer >= 1"),

@@ -5,10 +5,17 @@ import pytest
 import torch
 
 from lsp_torch.learning.data import Instance
-from lsp_torch.learning.exclusivity import ExclusivityPrior, ExclusivitySettings, exclusive_pairs
+from lsp_torch.learning.exclusivity import (
+    ExclusivityPrior,
+    ExclusivitySettings,
+    RelationExclusivityPrior,
+    exclusive_pairs,
+    exclusive_relation_pairs,
+)
 from lsp_torch.learning.model import LSPModel, ModelSettings
 from lsp_torch.learning.normalizer import FeatureNormalizer
 from lsp_torch.learning.trainer import Trainer, TrainerSettings
+from lsp_torch.perception.features import SceneFeatures
 from lsp_torch.semantics.lexicon import induce_lexicon
 from lsp_torch.semantics.tokens import tokenize
 from tests.test_learning import COLOURS, _scene
@@ -118,3 +125,76 @@ def test_the_prior_waits_for_its_warmup_epochs():
     late = ExclusivitySettings(weight=1.0, margin=1.0, min_count=3, tolerance=0.05, function_share=0.2, warmup=5)
     targets_late, landmarks_late = _cube_scores(late)
     assert (targets_late < targets_off - 1e-3).all() and (landmarks_late > 0).all()
+
+
+def _relation_pairs(said: list[tuple[str, str, int]]) -> list[tuple[str, str]]:
+    insts = _instances(said)
+    return exclusive_relation_pairs(insts, induce_lexicon([i.text for i in insts], "lsp_det"), ON)
+
+
+def test_relation_words_never_said_of_one_pair_are_exclusive():
+    on_top = [(f"the {c} ball on top of the cube", s, 0) for c, s in [("red", "a"), ("blue", "b"), ("green", "c")]]
+    in_front = [(f"the {c} ball in front of the cube", s, 0) for c, s in [("red", "d"), ("blue", "e"), ("green", "f")]]
+    pairs = _relation_pairs(on_top + in_front)
+    assert ("front-rel", "top-rel") in pairs and ("in-rel", "on-rel") in pairs
+    assert not any("of-rel" in p for p in pairs)  # said with both
+    assert not any(r in p for p in pairs for r in ("ball-rel", "cube-rel", "red-rel"))  # words of the phrases
+    # one person says "in front of" of a pair three others call "on top of": the two are compatible
+    both = [*on_top, ("the red ball in front of the cube", "a", 0), *in_front]
+    assert ("front-rel", "top-rel") not in _relation_pairs(both)
+
+
+def test_relation_prior_pushes_down_the_weaker_relation_of_each_pair_of_distinct_segments():
+    prior = RelationExclusivityPrior([("front-rel", "top-rel")], {"front-rel": 0, "top-rel": 1, "of-rel": 2},
+                                     ExclusivitySettings(relations=2.0, margin=1.0))  # fmt: skip
+    scores = torch.zeros(3, 2, 2)
+    scores[0] = torch.tensor([[9.0, 2.0], [-3.0, 9.0]])  # front: diagonal entries are no pair
+    scores[1] = torch.tensor([[9.0, 0.5], [1.0, 9.0]])
+    scores[2] = 5.0
+    scores.requires_grad_(True)
+    loss = prior(scores)
+    loss.backward()
+    # pair (0, 1): min(2, 0.5) + 1 = 1.5, on "top"; pair (1, 0): min(-3, 1) + 1 < 0; mean over the 2 pairs, times 2
+    assert float(loss.detach()) == pytest.approx(2.0 * 1.5 / 2)
+    assert scores.grad[1, 0, 1] > 0 and scores.grad[0, 0, 1] == 0 and scores.grad[:, 1, 0].abs().sum() == 0
+    assert scores.grad[:, [0, 1], [0, 1]].abs().sum() == 0 and scores.grad[2].abs().sum() == 0
+    assert float(RelationExclusivityPrior([("front-rel", "top-rel")], {"front-rel": 0, "top-rel": 1},
+                                          ON)(scores)) == 0.0  # ON's relation weight is 0  # fmt: skip
+
+
+def _on_and_front_world() -> tuple[dict[str, SceneFeatures], list[Instance]]:
+    """Scenes of a ball on a cube or in front of it, beside a second ball: "on top of" is said only of the first
+    kind and "in front of" only of the second, so nothing ever says that a ball in front of a cube is not on it."""
+    rng = np.random.default_rng(0)
+    scenes, said = {}, []
+    for k in range(12):
+        front = k % 2 == 1
+        objs = [(str(c), shape) for c, shape in zip(rng.permutation(COLOURS), ("ball", "cube", "ball"), strict=True)]
+        f = _scene(objs, rng)
+        rel = torch.zeros(3, 3, 2)
+        rel[0, 1, int(front)] = 1.0  # the pointed-at ball's pair with the cube: dimension 0 "on", 1 "in front"
+        rel += 0.05 * torch.randn(3, 3, 2, generator=torch.Generator().manual_seed(k))
+        rel[[0, 1, 2], [0, 1, 2]] = 0.0
+        scenes[str(k)] = SceneFeatures(f.cat, rel, f.boxes, f.image_size, f.cat_blocks)
+        said += [(f"the ball {'in front' if front else 'on top'} of the cube", str(k), 0)] * 2
+    return scenes, _instances(said)
+
+
+def _top_on_front_pairs(relations: float) -> np.ndarray:
+    """The learned "top" relation's scores on the pairs of a ball in front of a cube."""
+    scenes, insts = _on_and_front_world()
+    lex = induce_lexicon([i.text for i in insts], "lsp_det")
+    model = LSPModel(lex, FeatureNormalizer.fit(scenes.values()), 8, 2, ModelSettings(determiners="lsp_det"), "lp",
+                     seed=0, init_scale=0.1)  # fmt: skip
+    exclusivity = ExclusivitySettings(relations=relations, margin=1.0, min_count=3)
+    settings = TrainerSettings(epochs=10, lr=0.3, l2=1e-3, progress=False, eval_every=0, exclusivity=exclusivity)
+    Trainer(model, settings).fit(insts, scenes)
+    top = model.grounding.rel_index["top-rel"]
+    with torch.no_grad():
+        return np.array([float(model.scene_scores(scenes[s])[1][top, 0, 1]) for s in sorted(scenes) if int(s) % 2])
+
+
+def test_on_top_of_learns_to_be_false_of_a_ball_in_front_of_a_cube():
+    with_prior, without = _top_on_front_pairs(1.0), _top_on_front_pairs(0.0)
+    assert (with_prior < -0.5).all()  # in front of the cube, so not on top of it
+    assert (without > 0).sum() >= len(without) // 2  # without the prior nothing says so

@@ -264,3 +264,13 @@ def test_a_scene_with_nan_features_stops_training_with_its_name_and_leaves_the_w
         subgradient_step(model, optimizer, instances, lambda i: model.candidates(i.tokens, 2), scenes.__getitem__,
                          0.1, InferenceStats())  # fmt: skip
     assert all(torch.equal(a, b) for a, b in zip(before, model.parameters(), strict=True))
+
+
+def test_relation_weights_pay_their_own_l2_when_it_is_set():
+    scenes, instances = _world(3)
+    model = _model(instances, scenes)
+    squares = [float((w.detach() ** 2).sum()) for w in model.l2_weights()]  # categories, relations, parse
+    assert float(model.l2_penalty(0.3)) == pytest.approx(0.15 * sum(squares))
+    assert float(model.l2_penalty(0.3, 0.01)) == pytest.approx(0.15 * (squares[0] + squares[2]) + 0.005 * squares[1])
+    model.l2_penalty(0.3, 0.0).backward()
+    assert not model.grounding.rel_weight.grad.any() and model.grounding.cat_weight.grad.any()

@@ -2,6 +2,7 @@ epochs: 4
 batch_size: 16
 lr: 0.1          # Adagrad; 0.3 made held-out accuracy swing by up to 0.2 between epochs: tuned on GRE3D3's reported folds (seed 0): GRE3D3 figures with it are training figures
 l2: 0.3          # set in session 2, looking at GRE3D3 held-out accuracy (a training figure there)
+l2_relations: null  # the relation classifiers' own λ (null: l2); a relation is taught by few instances a batch
 optimizer: adagrad   # sgd | adagrad | adam
 reparse_every: 1     # re-run the chart with the current parse weights every n epochs
 eval_every: 1        # held-out and training accuracy every n epochs (0: only at the end of a fold)
@@ -13,6 +14,7 @@ exclusivity:         # mutual exclusivity of words never said of one object (lsp
   warmup: 0          # epochs trained without the prior first
   tolerance: 0.05    # co-description share that makes two words compatible: set from the word statistics of the default synthetic corpus's training utterances, where the synonyms are known (cup/mug 0.14, big/large 0.11, little/small 0.14; box/mug 0.01), not from any result
   function_share: 0.2  # nouns followed by "of" (or tagged adjective) this often are parts of complex prepositions
+  relations: 0.0      # weight of the relation pairs never said of one pair (0: off, the paper's learner)
 knowledge_loss: 0.0  # weight of disagreeing with the gold knowledge base in the loss (0: the root's denotation only, the paper's; lsp_torch/learning/knowledge_loss.py)
 explanation_labels:  # the gold explanation's instances as labels: relied on true, ruled out false, the rest weakly false (lsp_torch/learning/explanation_labels.py)
   relations: 0.0     # weight of the relation labels (0: off, the paper's learner)

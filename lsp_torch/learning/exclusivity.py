@@ -26,23 +26,32 @@ Incompatible competing pairs are *exclusive*. Training adds, for every segment o
 exclusive pair, the hinge ``max(0, min(s_a, s_b) + margin)``: at least one of the two is false of each object,
 and it is the one the classifiers trust less, so a well-learned "ball" pushes "cube" down on balls and leaves it
 alone on cubes. It uses every object of the training scenes, including those nobody pointed at.
+
+Relations compete the same way over ordered pairs (``relations``, its own weight): the relation words of an
+utterance after its first noun phrase (outside noun phrases, or in one followed by "of": "top" of "on top of")
+are said of the pair (pointed-at object, the object its last noun phrase
+names), the same pair for every utterance with that pointed-at object and those last words. GRE3D3's people say
+"in front of" and "on top of" of one pair once in 71 uses: on every pair of a training scene the one the
+classifiers trust less of the two is pushed false, so "on" learns that a ball in front of a cube is not on it,
+which no utterance says (the structured hinge compares pairs of one scene, all of them "on" or none).
 """
 
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from itertools import combinations
 
 import torch
 
 from lsp_torch.learning.data import Instance
-from lsp_torch.semantics.lexicon import NOUN_TAGS, Lexicon
+from lsp_torch.semantics.lexicon import NOUN_TAGS, Lexicon, relation_name
 from lsp_torch.semantics.notation import predicate_name
 from lsp_torch.semantics.phrases import noun_phrases
 
-__all__ = ["ExclusivitySettings", "ExclusivityPrior", "exclusive_pairs", "object_nouns"]
+__all__ = ["ExclusivitySettings", "ExclusivityPrior", "RelationExclusivityPrior", "exclusive_pairs",
+           "exclusive_relation_pairs", "object_nouns"]
 
 @dataclass(frozen=True)
 class ExclusivitySettings:
@@ -54,6 +63,7 @@ class ExclusivitySettings:
     tolerance: float = 0.05
     function_share: float = 0.2
     warmup: int = 0  # epochs trained without the prior, so that a landmark's own word is learned first
+    relations: float = 0.0  # weight of the relation pairs' hinge (0: off; the same margin and counts)
 
 
 def _said_of(instances: Iterable[Instance], lexicon: Lexicon) -> tuple[list[Counter], Counter, dict[str, Counter]]:
@@ -78,6 +88,53 @@ def _said_of(instances: Iterable[Instance], lexicon: Lexicon) -> tuple[list[Coun
             objects.setdefault(key, Counter()).update(preds)
             previous = end
     return list(objects.values()), uses, pos
+
+
+def _relations_said_of(instances: Iterable[Instance], lexicon: Lexicon) -> tuple[list[Counter], Counter]:
+    """How often each relation predicate is said of each (pointed-at object, last noun phrase) pair, and its uses."""
+    pairs: dict[tuple, Counter] = {}
+    uses: Counter = Counter()
+    for inst in instances:
+        if inst.gold is None or inst.gold.sum() != 1:
+            continue
+        phrases = noun_phrases(inst.tokens)
+        if len(phrases) < 2:
+            continue
+        toks = inst.tokens
+        inside = {k for start, end in phrases for k in range(start, end)}
+        preposition = {k for start, end in phrases if end < len(toks) and toks[end].lemma == "of"
+                       for k in range(start, end)}  # "top" of "on top of", "left" of "to the left of"  # fmt: skip
+        words = [t for k, t in enumerate(toks) if k >= phrases[0][1] and (k not in inside or k in preposition)]
+        said = {relation_name(t.lemma) for t in words} & set(lexicon.relations)
+        last = tuple(t.lemma for t in toks[phrases[-1][0] : phrases[-1][1]])
+        counts = pairs.setdefault((inst.scene_id, int(inst.gold.argmax()), last), Counter())
+        for r in said:
+            counts[r] += inst.weight
+            uses[r] += inst.weight
+    return list(pairs.values()), uses
+
+
+def _compatible(said: Iterable[Counter], uses: Counter, tolerance: float) -> Callable[[str, str], bool]:
+    """Whether two predicates are said of one thing often enough (by the module's rule) to be compatible."""
+    together: Counter = Counter()
+    for counts in said:
+        for a, b in combinations(sorted(counts), 2):
+            together[(a, b)] += min(counts[a], counts[b])
+
+    def compatible(a: str, b: str) -> bool:
+        n = together[(a, b)]
+        return n >= 1 and n >= tolerance * min(uses[a], uses[b])
+
+    return compatible
+
+
+def exclusive_relation_pairs(instances: Sequence[Instance], lexicon: Lexicon, settings: ExclusivitySettings
+                             ) -> list[tuple[str, str]]:  # fmt: skip
+    """The exclusive relation-predicate pairs of a training set (sorted, ``a < b`` in each)."""
+    said, uses = _relations_said_of(instances, lexicon)
+    compatible = _compatible(said, uses, settings.tolerance)
+    common = sorted(r for r, n in uses.items() if n >= settings.min_count)
+    return [(a, b) for a, b in combinations(common, 2) if not compatible(a, b)]
 
 
 def object_nouns(instances: Sequence[Instance], lexicon: Lexicon, settings: ExclusivitySettings) -> set[str]:
@@ -126,15 +183,7 @@ def exclusive_pairs(instances: Sequence[Instance], lexicon: Lexicon, settings: E
     in_phrase: Counter = Counter()
     for _, mods, _ in heads:
         in_phrase.update(combinations(sorted(set(mods)), 2))
-    together: Counter = Counter()
-    for counts in said:
-        for a, b in combinations(sorted(counts), 2):
-            together[(a, b)] += min(counts[a], counts[b])
-
-    def compatible(a: str, b: str) -> bool:
-        n = together[(a, b)]
-        return n >= 1 and n >= settings.tolerance * min(uses[a], uses[b])
-
+    compatible = _compatible(said, uses, settings.tolerance)
     partners = {a: {b for b in adjectives if b != a and in_phrase[tuple(sorted((a, b)))]} for a in adjectives}
     pairs = [(a, b) for a, b in combinations(sorted(nouns), 2) if not compatible(a, b)]
     pairs += [(a, b) for a, b in combinations(sorted(adjectives), 2)
@@ -157,3 +206,22 @@ class ExclusivityPrior:
             return torch.zeros(())
         both = torch.minimum(cat_scores[self._a], cat_scores[self._b])  # [P, E]
         return self.settings.weight * torch.clamp(both + self.settings.margin, min=0.0).mean(dim=1).sum()
+
+
+class RelationExclusivityPrior:
+    """The hinge of exclusive relation pairs on one scene's relation scores ``[R, E, E]`` (mean over the ordered
+    pairs of distinct segments, summed over relation pairs, times ``relations``)."""
+
+    def __init__(self, pairs: Sequence[tuple[str, str]], index: dict[str, int], settings: ExclusivitySettings) -> None:
+        self.pairs = list(pairs)
+        self.settings = settings
+        self._a = torch.tensor([index[a] for a, _ in pairs], dtype=torch.long)
+        self._b = torch.tensor([index[b] for _, b in pairs], dtype=torch.long)
+
+    def __call__(self, rel_scores: torch.Tensor) -> torch.Tensor:
+        n = rel_scores.shape[1]
+        if not self.pairs or self.settings.relations == 0 or n < 2:
+            return torch.zeros(())
+        off_diagonal = ~torch.eye(n, dtype=torch.bool)
+        both = torch.minimum(rel_scores[self._a], rel_scores[self._b])[:, off_diagonal]  # [P, E(E-1)]
+        return self.settings.relations * torch.clamp(both + self.settings.margin, min=0.0).mean(dim=1).sum()

@@ -178,6 +178,13 @@ class LSPModel:
     def l2_weights(self) -> list[torch.Tensor]:
         return self.grounding.weights() + [self.parse_scorer.weight]
 
+    def l2_penalty(self, l2: float, relations: float | None = None) -> torch.Tensor:
+        """``λ/2 ‖θ‖²``; with ``relations`` set, the relation classifiers' weights pay that λ instead (a relation is
+        taught by few instances a batch, so one λ for all holds it near zero while nouns grow)."""
+        rel = self.grounding.rel_weight
+        others = sum((w**2).sum() for w in self.l2_weights() if w is not rel)
+        return 0.5 * l2 * others + 0.5 * (l2 if relations is None else relations) * (rel**2).sum()
+
     def scene_scores(self, features: SceneFeatures) -> tuple[torch.Tensor, torch.Tensor]:
         """Instance scores ``[C, E]`` and ``[R, E, E]`` of every predicate on a scene (differentiable)."""
         cat, rel = self.normalizer(features)

@@ -30,7 +30,14 @@ from lsp_torch.errors import InputError, first_line
 from lsp_torch.inference.ilp import ProblemKind
 from lsp_torch.io import atomic_torch_save
 from lsp_torch.learning.data import Instance
-from lsp_torch.learning.exclusivity import ExclusivityPrior, ExclusivitySettings, exclusive_pairs, object_nouns
+from lsp_torch.learning.exclusivity import (
+    ExclusivityPrior,
+    ExclusivitySettings,
+    RelationExclusivityPrior,
+    exclusive_pairs,
+    exclusive_relation_pairs,
+    object_nouns,
+)
 from lsp_torch.learning.explanation_labels import ExplanationLabelSettings, explanation_label_loss
 from lsp_torch.learning.knowledge_loss import KnowledgeLoss
 from lsp_torch.learning.model import Candidate, InferenceStats, LSPModel
@@ -58,6 +65,7 @@ class TrainerSettings:
     batch_size: int = 16
     lr: float = 0.1
     l2: float = 0.3
+    l2_relations: float | None = None  # the relation classifiers' own λ (None: ``l2``)
     optimizer: str = "adagrad"  # "sgd" | "adagrad" | "adam"
     reparse_every: int = 1  # re-run the chart with the current parse weights every n epochs
     seed: int = 0
@@ -163,6 +171,8 @@ def subgradient_step(
     prior: Callable[[torch.Tensor], torch.Tensor] | None = None,
     knowledge_weight: float = 0.0,
     labels: ExplanationLabelSettings | None = None,
+    l2_relations: float | None = None,
+    relation_prior: Callable[[torch.Tensor], torch.Tensor] | None = None,
 ) -> Step:
     """One minibatch step: the instance-weighted mean structured hinge (with the explanation labels' term when they
     are on) plus ``λ/2 ‖θ‖²`` (plus a ``prior`` on
@@ -184,9 +194,11 @@ def subgradient_step(
         if h is not None:
             losses.append(h * inst.weight)
     hinge = torch.stack(losses).sum() / max(weight, 1.0) if losses else torch.zeros(())
-    loss = hinge + 0.5 * l2 * sum((w**2).sum() for w in model.l2_weights())
+    loss = hinge + model.l2_penalty(l2, l2_relations)
     if prior is not None and scores:
         loss = loss + torch.stack([prior(cat) for cat, _ in scores.values()]).mean()
+    if relation_prior is not None and scores:
+        loss = loss + torch.stack([relation_prior(rel) for _, rel in scores.values()]).mean()
     loss.backward()
     optimizer.step()
     return Step(float(hinge.detach()), weight, len(losses))
@@ -340,6 +352,12 @@ class Trainer:
             log.info("%s: %d exclusive word pairs: %s", description, len(pairs),
                      ", ".join(f"{a}/{b}" for a, b in pairs))  # fmt: skip
             prior = ExclusivityPrior(pairs, model.grounding.cat_index, s.exclusivity)
+        rel_prior = None
+        if s.exclusivity.relations > 0:
+            pairs = exclusive_relation_pairs(train, model.lexicon, s.exclusivity)
+            log.info("%s: %d exclusive relation pairs: %s", description, len(pairs),
+                     ", ".join(f"{a}/{b}" for a, b in pairs))  # fmt: skip
+            rel_prior = RelationExclusivityPrior(pairs, model.grounding.rel_index, s.exclusivity)
         held = kinds = None
         uses_nouns = bool(s.shape_bias.ignore) or s.object_kind.weight > 0
         nouns = object_nouns(train, model.lexicon, s.exclusivity) if uses_nouns else set()
@@ -365,7 +383,8 @@ class Trainer:
                 labels = s.explanation_labels if epoch >= s.explanation_labels.warmup else None
                 step = subgradient_step(model, self.optimizer, batch, partial(_cached, cands), features.__getitem__,
                                         s.l2, stats, _priors(prior if epoch >= s.exclusivity.warmup else None, kinds),
-                                        s.knowledge_loss, labels)  # fmt: skip
+                                        s.knowledge_loss, labels, s.l2_relations,
+                                        rel_prior if epoch >= s.exclusivity.warmup else None)  # fmt: skip
                 if held is not None:
                     hold_at_zero(model.grounding, held)
                 if s.average:
