@@ -208,15 +208,9 @@ class ExclusivityPrior:
         return self.settings.weight * torch.clamp(both + self.settings.margin, min=0.0).mean(dim=1).sum()
 
 
-class RelationExclusivityPrior:
+class RelationExclusivityPrior(ExclusivityPrior):
     """The hinge of exclusive relation pairs on one scene's relation scores ``[R, E, E]`` (mean over the ordered
-    pairs of distinct segments, summed over relation pairs, times ``relations``)."""
-
-    def __init__(self, pairs: Sequence[tuple[str, str]], index: dict[str, int], settings: ExclusivitySettings) -> None:
-        self.pairs = list(pairs)
-        self.settings = settings
-        self._a = torch.tensor([index[a] for a, _ in pairs], dtype=torch.long)
-        self._b = torch.tensor([index[b] for _, b in pairs], dtype=torch.long)
+    pairs of distinct segments, summed over relation pairs, times ``relations``); ``index`` is the relations'."""
 
     def __call__(self, rel_scores: torch.Tensor) -> torch.Tensor:
         n = rel_scores.shape[1]

@@ -346,18 +346,18 @@ class Trainer:
         s = self.settings
         model = self.model
         cands: dict[tuple, list[Candidate]] = {}
-        prior = None
-        if s.exclusivity.weight > 0:
-            pairs = exclusive_pairs(train, model.lexicon, s.exclusivity)
-            log.info("%s: %d exclusive word pairs: %s", description, len(pairs),
+        prior = rel_prior = None
+        for kind, find, on in (("word", exclusive_pairs, s.exclusivity.weight > 0),
+                               ("relation", exclusive_relation_pairs, s.exclusivity.relations > 0)):  # fmt: skip
+            if not on:
+                continue
+            pairs = find(train, model.lexicon, s.exclusivity)
+            log.info("%s: %d exclusive %s pairs: %s", description, len(pairs), kind,
                      ", ".join(f"{a}/{b}" for a, b in pairs))  # fmt: skip
-            prior = ExclusivityPrior(pairs, model.grounding.cat_index, s.exclusivity)
-        rel_prior = None
-        if s.exclusivity.relations > 0:
-            pairs = exclusive_relation_pairs(train, model.lexicon, s.exclusivity)
-            log.info("%s: %d exclusive relation pairs: %s", description, len(pairs),
-                     ", ".join(f"{a}/{b}" for a, b in pairs))  # fmt: skip
-            rel_prior = RelationExclusivityPrior(pairs, model.grounding.rel_index, s.exclusivity)
+            if kind == "word":
+                prior = ExclusivityPrior(pairs, model.grounding.cat_index, s.exclusivity)
+            else:
+                rel_prior = RelationExclusivityPrior(pairs, model.grounding.rel_index, s.exclusivity)
         held = kinds = None
         uses_nouns = bool(s.shape_bias.ignore) or s.object_kind.weight > 0
         nouns = object_nouns(train, model.lexicon, s.exclusivity) if uses_nouns else set()
