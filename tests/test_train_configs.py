@@ -27,7 +27,8 @@ GROUPS = {
     "segmentation": ["auto", "oracle"],
     "trainer": ["default", "fast"],
     "logger": ["tensorboard", "none"],
-    "experiment": ["oracle_boxes", "by_participant", "smoke"],
+    "experiment": ["oracle_boxes", "by_participant", "smoke", "explanation_labels", "shape_bias", "object_nouns",
+                   "relation_words"],
     "data": ["gre3d3", "synthetic"],
 }
 
@@ -53,6 +54,14 @@ def _cfg(overrides: list[str]):  # type: ignore[no-untyped-def]
 def test_every_config_composes(group, option):
     cfg = _cfg([f"{group}={option}"])
     assert cfg.model.name and cfg.solver.name and cfg.trainer.epochs >= 1
+
+
+def test_relation_words_are_the_object_nouns_with_competing_relations():
+    nouns, relations = trainer_settings(_cfg(["experiment=object_nouns"])), trainer_settings(
+        _cfg(["experiment=relation_words"]))
+    assert relations.exclusivity.relations == 0.3 and nouns.exclusivity.relations == 0.0
+    assert relations.object_kind == nouns.object_kind and relations.shape_bias == nouns.shape_bias
+    assert nouns.object_kind.weight == 1.0 and nouns.shape_bias.ignore
 
 
 def test_settings_defaults_are_the_configs():
