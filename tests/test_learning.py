@@ -270,7 +270,8 @@ def test_relation_weights_pay_their_own_l2_when_it_is_set():
     scenes, instances = _world(3)
     model = _model(instances, scenes)
     squares = [float((w.detach() ** 2).sum()) for w in model.l2_weights()]  # categories, relations, parse
-    assert float(model.l2_penalty(0.3)) == pytest.approx(0.15 * sum(squares))
-    assert float(model.l2_penalty(0.3, 0.01)) == pytest.approx(0.15 * (squares[0] + squares[2]) + 0.005 * squares[1])
+    assert float(model.l2_penalty(0.3).detach()) == pytest.approx(0.15 * sum(squares))
+    cheaper = 0.15 * (squares[0] + squares[2]) + 0.005 * squares[1]
+    assert float(model.l2_penalty(0.3, 0.01).detach()) == pytest.approx(cheaper)
     model.l2_penalty(0.3, 0.0).backward()
     assert not model.grounding.rel_weight.grad.any() and model.grounding.cat_weight.grad.any()
