@@ -64,3 +64,13 @@ def test_json_round_trip():
     for word in ("the", "ball", "on"):
         tok = tokenize(word)[0]
         assert {e.id for e in back.lookup(tok)} == {e.id for e in lex.lookup(tok)}
+
+
+def test_left_stays_left_where_the_tagger_reads_the_verb_leave():
+    (left,) = [t for t in tokenize("the cube left of the ball") if t.text == "left"]
+    assert left.pos == "VERB"  # the tagger's reading that used to become the predicate "leave"
+    assert left.lemma == "left"
+    verbs = [t.lemma for t in tokenize("the ball sitting on the cube lying by the box") if t.pos == "VERB"]
+    assert verbs == ["sit", "lie"]
+    lex = induce_lexicon(["the cube left of the ball", "the ball to the left of the cube"])
+    assert "left-rel" in lex.relations and not any(p.startswith("leave") for p in lex.relations | lex.categories)
