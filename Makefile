@@ -93,7 +93,7 @@ test-fast: setup
 	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not slow"
 
 lint: setup
-	$(PY) -m ruff check lsp_torch tests benchmarks train.py evaluate.py generate.py ground.py interact.py
+	$(PY) -m ruff check lsp_torch tests benchmarks notebooks train.py evaluate.py generate.py ground.py interact.py
 
 clean:
 	rm -rf $(VENV) .cache outputs
