@@ -1,4 +1,4 @@
-# python interact.py [run_dir=RUN] [data=gre3d3|synthetic] [source=corpus|images|rgbd source_root=DIR] [port=8000]
+# python interact.py [run_dir=RUN] [experiment=object_nouns] [data=gre3d3|synthetic] [source=corpus|images|rgbd source_root=DIR] [port=8000]
 defaults:
   - paths: default
   - data: synthetic
@@ -8,7 +8,9 @@ defaults:
   - model: lsp_det
   - solver: lp
   - generation: default
+  - trainer: default   # its word-meaning priors are online's (below); experiment=object_nouns etc. switch them on
   - _self_
+  - experiment: null
 
 seed: 0
 source: corpus       # corpus: the scenes of data=...; images: a folder of images; rgbd: color/, depth/, intrinsics.json
@@ -31,6 +33,9 @@ online:
   replay: 8          # earlier examples mixed into each step
   lr: 0.3
   l2: 0.3
+  exclusivity: ${trainer.exclusivity}   # the word-meaning priors (issue 16), as the batch learner has them
+  shape_bias: ${trainer.shape_bias}
+  object_kind: ${trainer.object_kind}
 
 hydra:
   output_subdir: null

@@ -3,14 +3,19 @@ cube, where the paper's learner leaves it near zero; the prior pushes only each 
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import torch
 from toy_scenes import pointed, toy_features
 
+from lsp_torch.generation.search import GenerationSettings
+from lsp_torch.interactive.learner import OnlineLearner, OnlineSettings, Taught, empty_model
 from lsp_torch.learning.data import Instance
 from lsp_torch.learning.model import LSPModel, ModelSettings
 from lsp_torch.learning.normalizer import FeatureNormalizer
 from lsp_torch.learning.object_kind import ObjectKindPrior, ObjectKindSettings
+from lsp_torch.learning.shape_bias import ShapeBiasSettings
 from lsp_torch.learning.trainer import Trainer, TrainerSettings, evaluate_instances
 from lsp_torch.perception.features import SceneFeatures
 from lsp_torch.semantics.lexicon import induce_lexicon
@@ -79,3 +84,28 @@ def test_the_prior_pushes_only_each_segments_best_noun() -> None:
     assert grad[0, 0] < 0 and grad[1, 1] < 0  # the best noun of segments 0 and 1 is pushed up
     assert grad[1, 0] == 0 and grad[0, 1] == 0 and grad[2].abs().sum() == 0  # not the others, not "small"
     assert grad[:, 2].abs().sum() == 0  # segment 2 has a noun above the margin
+
+
+def _teach(tmp_path: Path, **priors: object) -> LSPModel:
+    """The same examples taught online, one at a time, to a model that knows no words."""
+    rng = np.random.default_rng(0)
+    scenes = {str(k): _scene([("ball", False), ("cube", True)], (0, 1), rng) for k in range(24)}
+    model = empty_model(ModelSettings(determiners="lsp_det"), FeatureNormalizer.fit(scenes.values()), 3, 2)
+    learner = OnlineLearner(model, OnlineSettings(l2=1e-3, **priors), GenerationSettings(),  # type: ignore[arg-type]
+                            scenes.__getitem__, tmp_path / "online.pt")  # fmt: skip
+    for k in range(24):
+        learner.learn(Taught(k + 1, "the ball on the cube", str(k), 0, 2))
+    assert not learner.errors and learner.learned == 24
+    return learner.model
+
+
+def test_the_online_learner_keeps_the_priors_it_is_configured_with(tmp_path: Path) -> None:
+    paper = _teach(tmp_path)
+    assert _bare_cubes_named(_teach(tmp_path, object_kind=ObjectKindSettings(weight=1.0))) >= 0.9
+    assert _bare_cubes_named(paper) <= 0.5
+    held = _teach(tmp_path, shape_bias=ShapeBiasSettings(ignore=("color",)))
+
+    def carries(model: LSPModel) -> float:  # the noun's weight on the "something rests on it" cue
+        return float(model.grounding.cat_weight.detach()[model.grounding.cat_index["cube"], 2])
+
+    assert carries(held) == 0.0 and carries(paper) != 0.0

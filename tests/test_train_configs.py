@@ -64,6 +64,19 @@ def test_relation_words_are_the_object_nouns_with_competing_relations():
     assert nouns.object_kind.weight == 1.0 and nouns.shape_bias.ignore
 
 
+def test_the_interactive_page_takes_an_experiments_priors():
+    from lsp_torch.interactive.learner import OnlineSettings
+    from lsp_torch.settings import settings_from
+
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        cfg = compose("interact", overrides=["experiment=relation_words"])
+    online = settings_from(OnlineSettings, cfg.online, cfg.parser, seed=cfg.seed)
+    trained = trainer_settings(_cfg(["experiment=relation_words"]))
+    assert (online.exclusivity, online.shape_bias, online.object_kind) == (trained.exclusivity, trained.shape_bias,
+                                                                           trained.object_kind)  # fmt: skip
+    assert online.object_kind.weight == 1.0 and online.exclusivity.relations == 0.3
+
+
 def test_settings_defaults_are_the_configs():
     """The settings dataclasses hold no defaults of their own: a test, a notebook or the interactive learner that
     builds one with defaults gets what ``python train.py`` gets."""

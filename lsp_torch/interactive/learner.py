@@ -24,8 +24,12 @@ from lsp_torch.generation.search import Description, GenerationSettings, Generat
 from lsp_torch.grounding import Grounding, ground
 from lsp_torch.io import atomic_torch_save
 from lsp_torch.learning.data import Instance
+from lsp_torch.learning.exclusivity import ExclusivitySettings
 from lsp_torch.learning.model import InferenceStats, LSPModel, ModelSettings
 from lsp_torch.learning.normalizer import FeatureNormalizer
+from lsp_torch.learning.object_kind import ObjectKindSettings
+from lsp_torch.learning.priors import Priors, build_priors
+from lsp_torch.learning.shape_bias import ShapeBiasSettings
 from lsp_torch.learning.trainer import subgradient_step
 from lsp_torch.perception.features import SceneFeatures
 from lsp_torch.semantics.lexicon import NOUN_CATEGORIES, induce_lexicon
@@ -47,6 +51,10 @@ class OnlineSettings:
     min_tag_share: float = 0.2
     noun_categories: tuple[str, ...] = NOUN_CATEGORIES
     seed: int = 0
+    # The word-meaning priors, as in training (conf/interact.yaml takes them from ``trainer``; all off by default)
+    exclusivity: ExclusivitySettings = ExclusivitySettings()
+    shape_bias: ShapeBiasSettings = ShapeBiasSettings()
+    object_kind: ObjectKindSettings = ObjectKindSettings()
 
 
 @dataclass
@@ -204,7 +212,10 @@ class OnlineLearner:
             if not words <= self._words:  # new words: new lexicon entries and predicates
                 model = grow(model, texts, self.settings)
                 optimizer = torch.optim.Adagrad(model.parameters(), lr=self.settings.lr)
-            self._steps(model, optimizer, inst)
+            blocks = self.features(inst.scene_id).cat_blocks
+            with self.lock:  # the shape bias projects the (maybe live) model's weights
+                priors = build_priors([*self.replay, inst], model, blocks, self.settings)
+            self._steps(model, optimizer, inst, priors)
         except Exception as e:
             log.exception("learning example %d (%r) failed; the model is unchanged", item.seq, item.text[:80])
             with self.lock:
@@ -225,8 +236,9 @@ class OnlineLearner:
             self.version += 1
         self.save()
 
-    def _steps(self, model: LSPModel, optimizer: torch.optim.Optimizer, inst: Instance) -> None:
-        """``online.steps`` subgradient steps on the example with a replay sample of earlier ones."""
+    def _steps(self, model: LSPModel, optimizer: torch.optim.Optimizer, inst: Instance, priors: Priors) -> None:
+        """``online.steps`` subgradient steps on the example with a replay sample of earlier ones, under the priors
+        of every example so far."""
         stats = InferenceStats()
         for _ in range(self.settings.steps):
             k = min(self.settings.replay, len(self.replay))
@@ -235,7 +247,9 @@ class OnlineLearner:
             with self.lock:
                 step = subgradient_step(model, optimizer, batch,
                                         lambda b: model.candidates(b.tokens, model.settings.k_train),
-                                        self.features, self.settings.l2, stats)  # fmt: skip
+                                        self.features, self.settings.l2, stats, prior=priors.on_categories(),
+                                        relation_prior=priors.on_relations())  # fmt: skip
+                priors.project(model)
             if not step.terms:
                 break
 

@@ -30,19 +30,13 @@ from lsp_torch.errors import InputError, first_line
 from lsp_torch.inference.ilp import ProblemKind
 from lsp_torch.io import atomic_torch_save
 from lsp_torch.learning.data import Instance
-from lsp_torch.learning.exclusivity import (
-    ExclusivityPrior,
-    ExclusivitySettings,
-    RelationExclusivityPrior,
-    exclusive_pairs,
-    exclusive_relation_pairs,
-    object_nouns,
-)
+from lsp_torch.learning.exclusivity import ExclusivitySettings
 from lsp_torch.learning.explanation_labels import ExplanationLabelSettings, explanation_label_loss
 from lsp_torch.learning.knowledge_loss import KnowledgeLoss
 from lsp_torch.learning.model import Candidate, InferenceStats, LSPModel
-from lsp_torch.learning.object_kind import ObjectKindPrior, ObjectKindSettings
-from lsp_torch.learning.shape_bias import ShapeBiasSettings, hold_at_zero, noun_feature_mask
+from lsp_torch.learning.object_kind import ObjectKindSettings
+from lsp_torch.learning.priors import build_priors
+from lsp_torch.learning.shape_bias import ShapeBiasSettings
 from lsp_torch.perception.features import SceneFeatures
 
 __all__ = ["TrainerSettings", "Trainer", "EpochLogger", "Step", "evaluate_instances", "hinge_terms", "subgradient_step"]
@@ -136,14 +130,6 @@ def hinge_terms(
     extra = None if labels is None else explanation_label_loss(gold, cat, rel, model.grounding.cat_index,
                                                                 model.grounding.rel_index, labels)  # fmt: skip
     return hinge if extra is None else hinge + extra
-
-
-def _priors(*priors: Callable[[torch.Tensor], torch.Tensor] | None) -> Callable[[torch.Tensor], torch.Tensor] | None:
-    """The sum of the priors on a scene's category scores that are on (None when none is)."""
-    on = [p for p in priors if p is not None]
-    if len(on) <= 1:
-        return on[0] if on else None
-    return lambda cat: torch.stack([p(cat) for p in on]).sum()
 
 
 def _cached(cands: dict[tuple, list[Candidate]], inst: Instance) -> list[Candidate]:
@@ -346,29 +332,8 @@ class Trainer:
         s = self.settings
         model = self.model
         cands: dict[tuple, list[Candidate]] = {}
-        prior = rel_prior = None
-        for kind, find, on in (("word", exclusive_pairs, s.exclusivity.weight > 0),
-                               ("relation", exclusive_relation_pairs, s.exclusivity.relations > 0)):  # fmt: skip
-            if not on:
-                continue
-            pairs = find(train, model.lexicon, s.exclusivity)
-            log.info("%s: %d exclusive %s pairs: %s", description, len(pairs), kind,
-                     ", ".join(f"{a}/{b}" for a, b in pairs))  # fmt: skip
-            if kind == "word":
-                prior = ExclusivityPrior(pairs, model.grounding.cat_index, s.exclusivity)
-            else:
-                rel_prior = RelationExclusivityPrior(pairs, model.grounding.rel_index, s.exclusivity)
-        held = kinds = None
-        uses_nouns = bool(s.shape_bias.ignore) or s.object_kind.weight > 0
-        nouns = object_nouns(train, model.lexicon, s.exclusivity) if uses_nouns else set()
-        if s.shape_bias.ignore and train:
-            held = noun_feature_mask(model.grounding, nouns, features[train[0].scene_id].cat_blocks, s.shape_bias)
-            log.info("%s: shape bias on %s (%d weights held at zero)", description, ", ".join(sorted(nouns)),
-                     int(held.sum()))  # fmt: skip
-            hold_at_zero(model.grounding, held)
-        if s.object_kind.weight > 0:
-            kinds = ObjectKindPrior(nouns, model.grounding.cat_index, s.object_kind)
-            log.info("%s: every segment is one of %s", description, ", ".join(kinds.nouns))
+        blocks = features[train[0].scene_id].cat_blocks if train else {}
+        priors = build_priors(train, model, blocks, s, description)
         for epoch in range(self.start_epoch, s.epochs):
             t0 = time.perf_counter()
             if epoch == self.start_epoch or epoch % s.reparse_every == 0:
@@ -381,12 +346,11 @@ class Trainer:
             for start in bar:
                 batch = [train[i] for i in order[start : start + s.batch_size]]
                 labels = s.explanation_labels if epoch >= s.explanation_labels.warmup else None
+                warm = epoch >= s.exclusivity.warmup
                 step = subgradient_step(model, self.optimizer, batch, partial(_cached, cands), features.__getitem__,
-                                        s.l2, stats, _priors(prior if epoch >= s.exclusivity.warmup else None, kinds),
-                                        s.knowledge_loss, labels, s.l2_relations,
-                                        rel_prior if epoch >= s.exclusivity.warmup else None)  # fmt: skip
-                if held is not None:
-                    hold_at_zero(model.grounding, held)
+                                        s.l2, stats, priors.on_categories(warm), s.knowledge_loss, labels,
+                                        s.l2_relations, priors.on_relations(warm))  # fmt: skip
+                priors.project(model)
                 if s.average:
                     self._accumulate()
                 total_loss += step.hinge * step.weight
