@@ -147,6 +147,7 @@ def _hparams(cfg: DictConfig) -> dict[str, Any]:
         "exclusivity.relations": float(cfg.trainer.exclusivity.relations),
         "explanation_labels.relations": float(cfg.trainer.explanation_labels.relations),
         "explanation_labels.categories": float(cfg.trainer.explanation_labels.categories),
+        "explanation_labels.presupposed": float(cfg.trainer.explanation_labels.presupposed),
         "shape_bias": ",".join(cfg.trainer.shape_bias.ignore), "object_kind": float(cfg.trainer.object_kind.weight),
     }  # fmt: skip
 

@@ -80,6 +80,12 @@ def test_beside_is_false_of_the_pairs_the_presupposition_rules_out():
 
 def _cube_scores(labels: ExplanationLabelSettings) -> tuple[np.ndarray, np.ndarray]:
     """The learned "cube" on the pointed-at balls and on the landmark cubes (``cube`` is said of landmarks only)."""
+    scores = _cube_everywhere(labels)
+    return scores[:, 0], scores[:, 1]
+
+
+def _cube_everywhere(labels: ExplanationLabelSettings) -> np.ndarray:
+    """The learned "cube" ``[scene, object]``: object 0 the pointed-at ball, 1 the landmark cube, 2 the other ball."""
     scenes, insts = _landmark_world()
     lex = induce_lexicon([i.text for i in insts], "lsp_det")
     model = LSPModel(lex, FeatureNormalizer.fit(scenes.values()), 8, 2, ModelSettings(determiners="lsp_det"), "lp",
@@ -88,8 +94,7 @@ def _cube_scores(labels: ExplanationLabelSettings) -> tuple[np.ndarray, np.ndarr
     Trainer(model, settings).fit(insts, scenes)
     cube = model.grounding.cat_index["cube"]
     with torch.no_grad():
-        scores = np.array([model.scene_scores(scenes[sid])[0][cube].numpy() for sid in sorted(scenes)])
-    return scores[:, 0], scores[:, 1]
+        return np.array([model.scene_scores(scenes[sid])[0][cube].numpy() for sid in sorted(scenes)])
 
 
 @pytest.mark.parametrize("referent_words", [True, False])
@@ -112,3 +117,46 @@ def test_the_labels_wait_for_their_warmup_epochs():
     np.testing.assert_allclose(targets_warm, targets_off, rtol=0, atol=1e-6)
     _, landmarks_late = _cube_scores(ExplanationLabelSettings(**on, warmup=5))
     assert (landmarks_late > landmarks_off + 1e-3).all()
+
+
+def _gold(reading: str, words: int, graph: str):  # type: ignore[no-untyped-def]
+    """The gold explanation of the first description of ``words`` words, among the parses whose graph holds
+    ``graph`` (the one the test is about, whatever an untrained parse scorer prefers)."""
+    scenes, insts = _landmark_world()
+    lex = induce_lexicon([i.text for i in insts], "lsp_det")
+    model = LSPModel(lex, FeatureNormalizer.fit(scenes.values()), 8, 2,
+                     ModelSettings(determiners="lsp_det", reading=reading), "lp", seed=0, init_scale=0.1)  # fmt: skip
+    inst = next(i for i in insts if len(i.text.split()) == words)
+    cat, rel = model.numpy_scores(scenes[inst.scene_id])
+    cands = [c for c in model.candidates(inst.tokens, 10) if graph in str(c.graph)]
+    ps = model.parse_scorer([c.parse.features for c in cands]).detach().numpy()
+    gold = model.decide(cands, ps, cat.astype(np.float64), rel.astype(np.float64), ProblemKind.GOLD, inst.gold,
+                        InferenceStats())  # fmt: skip
+    assert gold is not None
+    return gold, inst.text.split()
+
+
+def test_the_literal_the_rules_out_its_phrase_on_every_other_object():
+    # "the ball left of the red cube": one red cube, so each other object is not red or not a cube
+    gold, text = _gold("literal", 7, "y = ∧1,2 [the]\n4: x = ∃ left-rel · 3")
+    kb = gold.solution.categories(gold.structure)
+    (landmark,) = np.flatnonzero((kb[gold.cat_slots.index("cube")] > 0.5) & (kb[gold.cat_slots.index(text[5])] > 0.5))
+    words = tuple(sorted(("cube", text[5])))
+    # the referent's phrase holds a relation: it labels nothing
+    assert ExplanationLabels.of(gold).presupposed == [(words, e, True) for e in range(3) if e != landmark]
+    # under the relational reading "the red cube" counts landmarks per ball and says nothing of the others
+    relational, _ = _gold("relational", 7, "y = ∧1,2 [the]\n4: x = ∃ left-rel · 3")
+    assert ExplanationLabels.of(relational).presupposed == []
+    # "the red ball": the referent's own phrase, not a landmark's
+    phrase, text = _gold("literal", 3, "∧0,1 [the]  (root)")
+    assert ExplanationLabels.of(phrase).presupposed == [
+        (tuple(sorted(("ball", text[1]))), e, False) for e in (1, 2)]  # fmt: skip
+
+
+def test_the_objects_a_the_rules_out_are_taught_no_cube():
+    """``cube`` is said only in "the cube" (a landmark's phrase): the structured hinge leaves it within the margin
+    of false on some balls; the presupposed negatives put every ball below it, in every scene."""
+    on = _cube_everywhere(ExplanationLabelSettings(presupposed=1.0, margin=1.0))
+    off = _cube_everywhere(ExplanationLabelSettings())
+    assert (on[:, [0, 2]] < -1.0).all() and not (off[:, [0, 2]] < -1.0).all()
+    assert (on[:, 1] > 0).all()

@@ -23,6 +23,7 @@ explanation_labels:  # the gold explanation's instances as labels: relied on tru
   unlabelled: 0.1    # weight of an instance the explanation neither relies on nor rules out
   referent_words: true  # label the referent's own words too (false: a landmark's only)
   warmup: 0          # epochs trained without the labels first
+  presupposed: 0.0   # weight of the objects a "the" rules out: one of the phrase's words false of each (0: off)
 shape_bias:          # object nouns do not read these category features (lsp_torch/learning/shape_bias.py)
   ignore: []         # geometry feature names or blocks; []: off, the paper's learner. Size and place:
                      # [area, width, height, centre_x, centre_y, left, top, right, bottom, area_vs_largest,

@@ -15,7 +15,11 @@ which the description denotes the pointed-at object) says more, and every instan
   object the explanation calls a ball is on no object it calls a cube, else "the ball on the cube" would denote
   two. An edge that conjoins several relations says only that one of them is false and rules nothing out;
 - every other instance of the explanation's predicates on the scene: a weak negative (weight ``unlabelled``): a
-  word is false of most objects, a relation of most pairs.
+  word is false of most objects, a relation of most pairs;
+- *presupposed* (negative, categories; weight ``presupposed``): a "the" whose literal condition holds of a noun
+  phrase made of words only ("the box", "the red box") is true of one object, so of every other object one of
+  its words is false: the hinge ``max(0, margin + min_k s_k(e))`` on each. Under the relational reading a "the"
+  under a relation says nothing of the objects no referent relates to and labels none.
 
 With ``referent_words`` false only a landmark's words are labelled: the referent's own are what the structured
 hinge already supervises, and labelling them confirms whatever parse the explanation used.
@@ -23,7 +27,8 @@ hinge already supervises, and labelling them confirms whatever parse the explana
 Training adds ``w · Σ_i u_i max(0, margin − y_i s_i) / #labelled`` per instance for relations (``w`` =
 ``relations``, over instances with something ruled out) and for categories (``w`` = ``categories``), where ``y_i``
 is +1 relied on and −1 otherwise, and ``u_i`` is 1 for the relied-on and ruled-out instances and ``unlabelled``
-for the rest. An explanation whose presuppositions were relaxed labels nothing.
+for the rest; the presupposed negatives add ``presupposed · mean_e max(0, margin + min_k s_k(e))``. An explanation
+whose presuppositions were relaxed labels nothing.
 """
 
 from __future__ import annotations
@@ -34,6 +39,7 @@ import numpy as np
 import torch
 
 from lsp_torch.learning.model import Decision
+from lsp_torch.semantics.graph import EvalGraph
 
 __all__ = ["ExplanationLabelSettings", "ExplanationLabels", "explanation_label_loss"]
 
@@ -51,6 +57,7 @@ class ExplanationLabelSettings:
     unlabelled: float = 0.1  # weight of an instance the explanation neither relies on nor rules out
     referent_words: bool = True  # label the referent's own words too (else a landmark's only)
     warmup: int = 0  # epochs trained without the labels, so that they come from a parser that has learned
+    presupposed: float = 0.0  # weight of the objects a "the" rules out (0: off)
 
 
 @dataclass(frozen=True)
@@ -61,11 +68,12 @@ class ExplanationLabels:
     landmark_categories: list[Instance]  # relied on, and said of a landmark (a phrase under a relation)
     positives: list[Pair]  # relation pairs relied on
     negatives: list[Pair]  # relation pairs ruled out
+    presupposed: list[tuple[tuple[str, ...], int, bool]]  # (a "the" phrase's words, an object it rules out, landmark?)
 
     @classmethod
     def of(cls, d: Decision) -> ExplanationLabels:
         if d.relaxed:
-            return cls([], [], [], [])
+            return cls([], [], [], [], [])
         graph, s = d.candidate.graph, d.structure
         assert d.solution.x is not None
         true = [np.round(d.solution.x[v]) > 0.5 for v in s.node_vars]
@@ -123,7 +131,34 @@ class ExplanationLabels:
                             positives.add(pair)
                         elif not h[e1, e2] and (unique or not whole[e1]):
                             negatives.add(pair)
-        return cls(sorted(cats), sorted(landmark_cats), sorted(positives), sorted(negatives - positives))
+        presupposed = [(words, e, i in under_relation) for i, words in _word_phrases(graph, relational)
+                       if true[i].sum() == 1 for e in np.flatnonzero(~true[i]).tolist()]  # fmt: skip
+        return cls(sorted(cats), sorted(landmark_cats), sorted(positives), sorted(negatives - positives),
+                   presupposed)  # fmt: skip
+
+
+def _word_phrases(graph: EvalGraph, relational: bool) -> list[tuple[int, tuple[str, ...]]]:
+    """The "the"-marked nodes whose set is a conjunction of words (no relation), with their words; under the
+    relational reading not those under a relation, whose "the" counts landmarks per referent."""
+    under = {n.children[0] for n in graph.nodes if n.op == "exists"} if relational else set()
+
+    def words(i: int) -> tuple[str, ...] | None:
+        n = graph.nodes[i]
+        if n.op == "cat":
+            return (str(n.pred),)
+        if n.op == "all":
+            return ()
+        if n.op == "and":
+            parts = [words(c) for c in n.children]
+            return None if any(p is None for p in parts) else tuple(w for p in parts if p for w in p)
+        return None
+
+    out = []
+    for i, n in enumerate(graph.nodes):
+        ws = words(i) if n.mark == "the" and i not in under else None
+        if ws:
+            out.append((i, tuple(sorted(set(ws)))))
+    return out
 
 
 def _hinge(scores: torch.Tensor, positive: int, weights: torch.Tensor, margin: float) -> torch.Tensor:
@@ -143,7 +178,7 @@ def explanation_label_loss(
 ) -> torch.Tensor | None:
     """The labels' hinge for one instance (``cat``/``rel``: the scene's ``[C, E]``/``[R, E, E]`` scores); None when
     they teach nothing."""
-    if settings.relations == 0 and settings.categories == 0:
+    if settings.relations == 0 and settings.categories == 0 and settings.presupposed == 0:
         return None
     labels = ExplanationLabels.of(gold)
     E = gold.structure.num_entities
@@ -165,4 +200,8 @@ def explanation_label_loss(
         scores = rel[[rel_index[p] for p, _, _ in pairs], [a for _, a, _ in pairs], [b for _, _, b in pairs]]
         u = torch.tensor([1.0] * len(known_pairs) + [settings.unlabelled] * len(others_r), dtype=rel.dtype)
         terms.append(settings.relations * _hinge(scores, len(labels.positives), u, settings.margin) / len(known_pairs))
+    ruled_out = [(ws, e) for ws, e, landmark in labels.presupposed if landmark or settings.referent_words]
+    if settings.presupposed > 0 and ruled_out:
+        lowest = torch.stack([cat[[cat_index[w] for w in ws], e].min() for ws, e in ruled_out])
+        terms.append(settings.presupposed * torch.clamp(settings.margin + lowest, min=0.0).mean())
     return torch.stack(terms).sum() if terms else None
