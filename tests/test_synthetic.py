@@ -317,6 +317,27 @@ def test_biased_speakers_describe_only_the_target_categories() -> None:
         GeneratorSettings.from_dict({**_generator_node(), "target_categories": ["ball"]})
 
 
+def test_the_ball_biased_corpus_names_cubes_only_as_landmarks() -> None:
+    """``data=synthetic_biased_balls``: seven balls and cubes a scene, every description of a ball, so "cube" is
+    said only in relational descriptions, of the landmark."""
+    from omegaconf import OmegaConf
+
+    with initialize_config_dir(config_dir=CONF, version_base="1.3"):
+        node = compose("train", overrides=["data=synthetic_biased_balls"]).data.generator
+    g = replace(GeneratorSettings.from_dict(OmegaConf.to_container(node, resolve=True)), scenes=8)
+    said_cube = 0
+    for i in range(8):
+        scene = generate_scene(g, i)
+        kinds = {o["id"]: o["type"] for o in scene["entry"]["objects"]}
+        assert len(kinds) == 7 and set(kinds.values()) <= {"ball", "cube"}
+        for row in scene["rows"]:
+            assert kinds[row[6]] == "ball"
+            if "cube" in row[3].split() or "box" in row[3].split():
+                said_cube += 1
+                assert {"rel", "lm_type"} <= set(row[5].split()), row  # the landmark's noun, never the target's
+    assert said_cube >= 1
+
+
 def test_rgb_only_hard_cases_are_written_with_clicks_and_keep_the_default_corpus() -> None:
     """``data=synthetic_rgb*``: no depth image, so no skeleton either: each row's pointing is a click on the
     target; the grey case draws grey and white objects on a white table. Off, the corpus is as before."""
