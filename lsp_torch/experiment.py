@@ -149,6 +149,7 @@ def _hparams(cfg: DictConfig) -> dict[str, Any]:
         "explanation_labels.categories": float(cfg.trainer.explanation_labels.categories),
         "explanation_labels.presupposed": float(cfg.trainer.explanation_labels.presupposed),
         "shape_bias": ",".join(cfg.trainer.shape_bias.ignore), "object_kind": float(cfg.trainer.object_kind.weight),
+        "shape_bias.adjectives": ",".join(cfg.trainer.shape_bias.adjectives),
     }  # fmt: skip
 
 

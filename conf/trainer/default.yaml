@@ -28,6 +28,7 @@ shape_bias:          # object nouns do not read these category features (lsp_tor
   ignore: []         # geometry feature names or blocks; []: off, the paper's learner. Size and place:
                      # [area, width, height, centre_x, centre_y, left, top, right, bottom, area_vs_largest,
                      #  height_vs_tallest, width_vs_widest] (conf/experiment/shape_bias.yaml)
+  adjectives: []     # category features the adjectives of object nouns ("red", "small") do not read; []: off. [hog]: no shape
 object_kind:         # some object noun is true of every segment of a training scene (lsp_torch/learning/object_kind.py)
   weight: 0.0        # 0: off, the paper's learner
   margin: 1.0

@@ -51,7 +51,7 @@ from lsp_torch.semantics.notation import predicate_name
 from lsp_torch.semantics.phrases import noun_phrases
 
 __all__ = ["ExclusivitySettings", "ExclusivityPrior", "RelationExclusivityPrior", "exclusive_pairs",
-           "exclusive_relation_pairs", "object_nouns"]
+           "exclusive_relation_pairs", "object_modifiers", "object_nouns"]
 
 @dataclass(frozen=True)
 class ExclusivitySettings:
@@ -170,16 +170,27 @@ def _object_nouns(instances: Sequence[Instance], uses: Counter, pos: dict[str, C
     return {p for p in tag if object_noun(p)}, heads
 
 
+def object_modifiers(instances: Sequence[Instance], lexicon: Lexicon, settings: ExclusivitySettings) -> set[str]:
+    """The category predicates of a training set that modify object nouns (``min_count`` times, before the head, as
+    an adjective or a proper noun: "orange" is tagged one) and are no object nouns themselves."""
+    _, uses, pos = _said_of(instances, lexicon)
+    nouns, heads = _object_nouns(instances, uses, pos, settings)
+    return _modifiers(nouns, heads, settings.min_count)
+
+
+def _modifiers(nouns: set[str], heads: list[tuple[str, list[str], bool]], m: int) -> set[str]:
+    of_objects = Counter(a for h, mods, _ in heads if h in nouns for a in set(mods))
+    return {a for a, n in of_objects.items() if n >= m and a not in nouns}
+
+
 def exclusive_pairs(instances: Sequence[Instance], lexicon: Lexicon, settings: ExclusivitySettings
                     ) -> list[tuple[str, str]]:  # fmt: skip
     """The exclusive category-predicate pairs of a training set (sorted, ``a < b`` in each)."""
     said, uses, pos = _said_of(instances, lexicon)
     m = settings.min_count
     tag = {p: c.most_common(1)[0][0] for p, c in pos.items()}
-    adjectives = {p for p, t in tag.items() if t == "ADJ" and uses[p] >= m}
     nouns, heads = _object_nouns(instances, uses, pos, settings)
-    of_objects = Counter(a for h, mods, _ in heads if h in nouns for a in set(mods))
-    adjectives = {a for a in adjectives if of_objects[a] >= m}
+    adjectives = {a for a in _modifiers(nouns, heads, m) if tag.get(a) == "ADJ" and uses[a] >= m}
     in_phrase: Counter = Counter()
     for _, mods, _ in heads:
         in_phrase.update(combinations(sorted(set(mods)), 2))

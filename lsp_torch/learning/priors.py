@@ -19,6 +19,7 @@ from lsp_torch.learning.exclusivity import (
     RelationExclusivityPrior,
     exclusive_pairs,
     exclusive_relation_pairs,
+    object_modifiers,
     object_nouns,
 )
 from lsp_torch.learning.model import LSPModel
@@ -81,11 +82,14 @@ def build_priors(instances: Sequence[Instance], model: LSPModel, blocks: Mapping
         pairs = exclusive_relation_pairs(instances, model.lexicon, ex)
         say("%s: %d exclusive relation pairs: %s", description, len(pairs), ", ".join(f"{a}/{b}" for a, b in pairs))
         relations = RelationExclusivityPrior(pairs, model.grounding.rel_index, ex)
-    uses_nouns = bool(settings.shape_bias.ignore) or settings.object_kind.weight > 0
+    bias = settings.shape_bias
+    uses_nouns = bool(bias.ignore) or settings.object_kind.weight > 0
     nouns = object_nouns(instances, model.lexicon, ex) if uses_nouns and instances else set()
-    if settings.shape_bias.ignore and instances:
-        held = noun_feature_mask(model.grounding, nouns, blocks, settings.shape_bias)
-        say("%s: shape bias on %s (%d weights held at zero)", description, ", ".join(sorted(nouns)), int(held.sum()))
+    adjectives = object_modifiers(instances, model.lexicon, ex) if bias.adjectives and instances else set()
+    if (bias.ignore or bias.adjectives) and instances:
+        held = noun_feature_mask(model.grounding, nouns, blocks, bias, adjectives)
+        say("%s: shape bias on %s (%d weights held at zero)", description, ", ".join(sorted(nouns | adjectives)),
+            int(held.sum()))
         hold_at_zero(model.grounding, held)
     if settings.object_kind.weight > 0:
         kinds = ObjectKindPrior(nouns, model.grounding.cat_index, settings.object_kind)
