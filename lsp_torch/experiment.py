@@ -150,6 +150,8 @@ def _hparams(cfg: DictConfig) -> dict[str, Any]:
         "explanation_labels.presupposed": float(cfg.trainer.explanation_labels.presupposed),
         "shape_bias": ",".join(cfg.trainer.shape_bias.ignore), "object_kind": float(cfg.trainer.object_kind.weight),
         "shape_bias.adjectives": ",".join(cfg.trainer.shape_bias.adjectives),
+        "calibration.rounds": int(cfg.trainer.calibration.rounds),
+        "proximity_relations": bool(cfg.features.proximity_relations),
     }  # fmt: skip
 
 

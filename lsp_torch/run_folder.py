@@ -52,9 +52,11 @@ ADDED_KEYS = {"model.soft_penalty": 1.0, "dev_folds": 0, "data.generator.scene.s
               "trainer.explanation_labels.presupposed": 0.0,
               "trainer.shape_bias.ignore": [], "trainer.shape_bias.adjectives": [],
               "trainer.object_kind.weight": 0.0, "trainer.object_kind.margin": 1.0,
+              "trainer.calibration.rounds": 0, "trainer.calibration.relations": True,
               "trainer.l2_relations": None, "trainer.exclusivity.relations": 0.0,
               "data.generator.render.table_albedo": [0.62, 0.56, 0.47], "data.generator.render.depth": True,
               "features.mask_relations": False, "features.mask_contact_px": 3,
+              "features.proximity_relations": False,
               # the stack split (session 13): RGB-D runs from before it saw same-coloured stacks as one segment
               "segmentation.depth.face_bin": 0.004, "segmentation.depth.face_min_px": 100,
               "segmentation.depth.face_peak": 4.0, "segmentation.depth.stack_inside": 0.5,

@@ -383,6 +383,35 @@ def test_mask_contact_terms_tell_resting_on_from_boxes_that_overlap() -> None:
     assert rests[0, 1] == 0  # the cube does not rest on the ball
     assert torch.all(rel[range(3), range(3)] == 0)
 
+def test_proximity_terms_mark_touching_neighbours_and_each_ones_nearest() -> None:
+    """A row of two touching cubes and a third far off, a ball under the row: the touching pair is adjacent
+    (1) and each other's nearest; the far cube's nearest is the second cube, which does not return the choice.
+    Off (the default), the relation features are as before."""
+    import torch
+
+    from lsp_torch.perception.features import PROXIMITY_REL_NAMES, FeatureParams
+
+    image = np.full((120, 200, 3), 200, np.uint8)
+    boxes = [(10, 10, 30, 30), (40, 10, 30, 30), (150, 10, 30, 30), (10, 90, 20, 20)]
+    segments = []
+    for x, y, w, h in boxes:
+        m = np.zeros((120, 200), bool)
+        m[y : y + h, x : x + w] = True
+        segments.append(Segment((x, y, w, h), m))
+    plain = scene_features(image, segments)
+    rel = scene_features(image, segments, FeatureParams(proximity_relations=True)).rel
+    assert rel.shape[2] == plain.rel.shape[2] + len(PROXIMITY_REL_NAMES)
+    assert torch.equal(rel[:, :, : plain.rel.shape[2]], plain.rel)
+    adjacency, nearest_of_first, nearest_of_second = (rel[:, :, -3 + k] for k in range(3))
+    assert adjacency[0, 1] == adjacency[1, 0] == 1.0  # touching
+    assert adjacency[1, 2] < 0.1 and adjacency[0, 2] < adjacency[1, 2]  # 80 px off, then 110
+    assert 0.1 < adjacency[3, 0] < 0.6  # 50 px below the first cube, sides 20 and 30
+    assert nearest_of_first[0, 1] == nearest_of_first[1, 0] == nearest_of_first[2, 1] == 1
+    assert nearest_of_first[1, 2] == 0 and nearest_of_first[:, 3].sum() == 0
+    assert torch.equal(nearest_of_second, nearest_of_first.T)
+    assert torch.all(rel[range(4), range(4)] == 0)
+
+
 
 def _box(mask: np.ndarray) -> tuple[int, int, int, int]:
     ys, xs = np.nonzero(mask)

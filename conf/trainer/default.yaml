@@ -32,6 +32,9 @@ shape_bias:          # object nouns do not read these category features (lsp_tor
 object_kind:         # some object noun is true of every segment of a training scene (lsp_torch/learning/object_kind.py)
   weight: 0.0        # 0: off, the paper's learner
   margin: 1.0
+calibration:         # each classifier's bias moved to the threshold the training explanations put it at (lsp_torch/learning/calibration.py)
+  rounds: 0          # rounds of re-explaining and moving (0: off, the paper's learner)
+  relations: true    # the relation classifiers' biases too
 average: false       # keep the running average of the parameters over all steps (averaged subgradient)
 resume: false        # continue an interrupted run from its last checkpoint
 overwrite: false     # train anew where the run folder already holds a fold (of any config); else it must match

@@ -29,6 +29,7 @@ from tqdm import tqdm
 from lsp_torch.errors import InputError, first_line
 from lsp_torch.inference.ilp import ProblemKind
 from lsp_torch.io import atomic_torch_save
+from lsp_torch.learning.calibration import CalibrationSettings, calibrate
 from lsp_torch.learning.data import Instance
 from lsp_torch.learning.exclusivity import ExclusivitySettings
 from lsp_torch.learning.explanation_labels import ExplanationLabelSettings, explanation_label_loss
@@ -72,6 +73,7 @@ class TrainerSettings:
     explanation_labels: ExplanationLabelSettings = ExplanationLabelSettings()  # what the gold explanation says
     shape_bias: ShapeBiasSettings = ShapeBiasSettings()  # category features object nouns do not read
     object_kind: ObjectKindSettings = ObjectKindSettings()  # some object noun is true of every segment
+    calibration: CalibrationSettings = CalibrationSettings()  # biases moved to the explanations' thresholds
 
 
 class EpochLogger(Protocol):
@@ -331,6 +333,9 @@ class Trainer:
         """Train from ``start_epoch`` to the last epoch; returns the per-epoch metrics (also in ``history``)."""
         s = self.settings
         model = self.model
+        if s.average and s.calibration.rounds:
+            raise ValueError("trainer.calibration.rounds > 0 moves the trained biases, which trainer.average=true "
+                             "then replaces by their running average; set one of them off")
         cands: dict[tuple, list[Candidate]] = {}
         blocks = features[train[0].scene_id].cat_blocks if train else {}
         priors = build_priors(train, model, blocks, s, description)
@@ -356,6 +361,10 @@ class Trainer:
                 total_loss += step.hinge * step.weight
                 total_weight += step.weight
                 bar.set_postfix(hinge=f"{total_loss / max(total_weight, 1):.3f}")
+            calibrated = {}
+            if epoch + 1 == s.epochs and s.calibration.rounds:
+                report = calibrate(model, train, partial(_cached, cands), features.__getitem__, s.calibration)
+                calibrated = {f"calibration_{k}": v for k, v in report.rounds[-1].items()}
             metrics: dict[str, float] = {
                 "epoch": epoch,
                 "hinge": total_loss / max(total_weight, 1.0),
@@ -367,6 +376,7 @@ class Trainer:
                 "solves": float(stats.solves),
                 "pruned": float(stats.pruned),
                 "unrelaxed": float(stats.unrelaxed),
+                **calibrated,
             }
             if s.eval_every and ((epoch + 1) % s.eval_every == 0 or epoch + 1 == s.epochs):
                 metrics |= self._evaluate(epoch, train, features, held_out)

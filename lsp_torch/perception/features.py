@@ -9,7 +9,10 @@ contact of one box's bottom edge with the other's top. When segments come from d
 table frame), both gain metric terms: the 3D extent of each segment, and per pair support (one resting on the
 other), height difference, distance and the sideways and depth offsets in metres; they are zero without depth,
 so RGB and RGB-D scenes share one feature layout. With ``mask_relations`` the pairs also get contact terms from
-the segments' pixels rather than their boxes (a box that holds a second object says both touch it).
+the segments' pixels rather than their boxes (a box that holds a second object says both touch it). With
+``proximity_relations`` they get sparse proximity terms: the gap between the two boxes in their sizes (next to,
+beside, by), and whether each is the other's nearest segment. Dense offsets standardised over a 15-object
+scene separate the few neighbouring pairs only with weights an L2 penalty keeps small.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ import torch
 from lsp_torch.perception.segmentation import Segment
 
 __all__ = ["FeatureParams", "SceneFeatures", "scene_features", "CAT_BLOCKS", "REL_NAMES", "REL3D_NAMES",
-           "MASK_REL_NAMES", "GEOMETRY_NAMES"]
+           "MASK_REL_NAMES", "PROXIMITY_REL_NAMES", "GEOMETRY_NAMES"]
 
 GEOMETRY_NAMES = (
     "area", "width", "height", "centre_x", "centre_y", "left", "top", "right", "bottom",
@@ -38,6 +41,9 @@ REL3D_NAMES = ("support_3d", "height_difference_3d", "distance_3d", "dx_3d", "dz
 #: With ``mask_relations``: the share of the first segment's lower outline lying on the second's pixels (resting
 #: on it in the picture), and the share of its whole outline that does (touching it).
 MASK_REL_NAMES = ("mask_rests_on", "mask_touches")
+#: With ``proximity_relations``: exp(−g²/2) of the boxes' gap g in the geometric mean of their sides, and whether
+#: the second is the first's nearest segment by that gap, and the first the second's.
+PROXIMITY_REL_NAMES = ("adjacency", "nearest_of_first", "nearest_of_second")
 SHAPE3D_NAMES = ("width_3d", "height_3d", "depth_3d")
 CAT_BLOCKS = ("hog", "color", "geometry", "shape3d")
 #: The vertical gap (in heights of the first box) at which the picture's "on"/"below" evidence peaks, and its
@@ -59,6 +65,7 @@ class FeatureParams:
     color_bins: int = 4  # per channel, so color_bins**3 histogram bins
     mask_relations: bool = False  # add the mask contact terms (MASK_REL_NAMES) to the relation features
     mask_contact_px: int = 3  # px: how near another segment's pixels must lie to touch an outline
+    proximity_relations: bool = False  # add the box proximity terms (PROXIMITY_REL_NAMES) to the relation features
 
 
 @dataclass
@@ -196,6 +203,22 @@ def _pairs_3d(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return out
 
 
+def _pairs_proximity(boxes: np.ndarray) -> np.ndarray:
+    """``[E, E, len(PROXIMITY_REL_NAMES)]`` proximity of (first=row, second=column) from their boxes."""
+    x, y, w, h = (boxes[:, i].astype(np.float64) for i in range(4))
+    gx = np.clip(np.maximum(x[:, None], x[None, :]) - np.minimum((x + w)[:, None], (x + w)[None, :]), 0, None)
+    gy = np.clip(np.maximum(y[:, None], y[None, :]) - np.minimum((y + h)[:, None], (y + h)[None, :]), 0, None)
+    side = np.sqrt(np.maximum(w * h, 1.0))
+    gap = np.hypot(gx, gy) / np.sqrt(side[:, None] * side[None, :])
+    n = len(boxes)
+    idx = np.arange(n)
+    gap[idx, idx] = np.inf
+    nearest = (gap <= gap.min(axis=1, keepdims=True)) & np.isfinite(gap) if n > 1 else np.zeros((n, n), bool)
+    out = np.stack([np.exp(-(gap**2) / 2), nearest, nearest.T], axis=2).astype(np.float64)
+    out[idx, idx] = 0.0
+    return out
+
+
 def _pairs_masks(segments: list[Segment], contact_px: int) -> np.ndarray:
     """``[E, E, len(MASK_REL_NAMES)]`` contact of (first=row, second=column) from the segments' pixels (zero for
     a segment without a mask)."""
@@ -253,6 +276,8 @@ def scene_features(
     parts = [rel, rel3d]
     if p.mask_relations:
         parts.append(_pairs_masks(segments, p.mask_contact_px))
+    if p.proximity_relations:
+        parts.append(_pairs_proximity(boxes))
     rel = np.concatenate(parts, axis=2)
     return SceneFeatures(
         cat=torch.tensor(cat, dtype=torch.float32),

@@ -29,7 +29,7 @@ __all__ = ["PerceivedScene", "Perceiver", "read_image", "SEGMENTATION_MODES"]
 
 SEGMENTATION_MODES = ("auto", "oracle")
 #: Feature settings added after caches were written, at the value that computes what was computed before them.
-FEATURES_ADDED = {"mask_relations": False, "mask_contact_px": 3}
+FEATURES_ADDED = {"mask_relations": False, "mask_contact_px": 3, "proximity_relations": False}
 CACHE_VERSION = 13  # part of the cache key: raise it whenever segmentation or feature code computes something else
 POINTING_MARGIN = 0.005
 
