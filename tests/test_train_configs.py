@@ -28,7 +28,7 @@ GROUPS = {
     "trainer": ["default", "fast"],
     "logger": ["tensorboard", "none"],
     "experiment": ["oracle_boxes", "by_participant", "smoke", "explanation_labels", "shape_bias", "object_nouns",
-                   "relation_words"],
+                   "relation_words", "proximity"],
     "data": ["gre3d3", "synthetic"],
 }
 
@@ -62,6 +62,12 @@ def test_relation_words_are_the_object_nouns_with_competing_relations():
     assert relations.exclusivity.relations == 0.3 and nouns.exclusivity.relations == 0.0
     assert relations.object_kind == nouns.object_kind and relations.shape_bias == nouns.shape_bias
     assert nouns.object_kind.weight == 1.0 and nouns.shape_bias.ignore
+
+
+def test_proximity_is_the_object_nouns_with_proximity_relation_features():
+    nouns, proximity = _cfg(["experiment=object_nouns"]), _cfg(["experiment=proximity"])
+    assert proximity.features.proximity_relations and not nouns.features.proximity_relations
+    assert trainer_settings(proximity) == trainer_settings(nouns)
 
 
 def test_the_interactive_page_takes_an_experiments_priors():
