@@ -261,9 +261,10 @@ def test_a_variant_trained_for_an_evaluation_gets_every_setting_it_was_given():
     assert variant.model.name == "lsp" and variant.features.mask_relations is True
     assert variant.segmentation.params.color_step == 10 and variant.parser.beam == 7
     assert list(variant.parser.rules) == ["forward_application"] and variant.trainer.exclusivity.weight == 0.3
-    assert variant.trainer.resume is False  # how a run is carried out is the variant's own
+    assert variant.trainer.resume is True  # an interrupted evaluation continues the folds it was training
     plain = _variant_cfg(_evaluate(["data=gre3d3"]), "lsp")
     assert plain.features.mask_relations is False and plain.segmentation.params.color_step == 18
+    assert plain.trainer.resume is False and plain.trainer.overwrite is False
     assert plain.n_jobs == 2 and _variant_cfg(_evaluate(["data=gre3d3", "n_jobs=1"]), "lsp").n_jobs == 1  # in a sweep
 
 

@@ -38,10 +38,9 @@ log = logging.getLogger(__name__)
 VARIANTS = ("lsp_det", "lsp_det_relational", "lsp_det_soft", "lsp")
 
 
-#: Config nodes a variant trained on demand takes from the evaluation's config, every setting of them.
+#: Config nodes a variant trained on demand takes from the evaluation's config, every setting of them (with
+#: ``trainer.resume`` and ``trainer.overwrite``: an interrupted evaluation continues its variants' folds).
 SHARED_NODES = ("trainer", "segmentation", "features", "parser")
-#: ... except how a run is carried out, which the variant's own training decides.
-NOT_SHARED = ("trainer.resume", "trainer.overwrite")
 
 
 def _variant_cfg(cfg: DictConfig, variant: str, by_generator: bool = False) -> DictConfig:
@@ -60,7 +59,7 @@ def _variant_cfg(cfg: DictConfig, variant: str, by_generator: bool = False) -> D
     else:
         overrides += [f"data.root={data_root(cfg)}", f"data.gold_lexicon={gold_lexicon_path(cfg)}"]
     base, asked = _shared(_compose_train(overrides)), _shared(cfg)
-    overrides += [f"{k}={_override_value(v)}" for k, v in asked.items() if k not in NOT_SHARED and base.get(k) != v]
+    overrides += [f"{k}={_override_value(v)}" for k, v in asked.items() if base.get(k) != v]
     return _compose_train([*overrides, *cfg.task.get("train_overrides", [])])
 
 
