@@ -100,7 +100,7 @@ def test_a_target_no_noun_phrase_picks_out_alone_is_still_described_by_a_relatio
     assert described >= 0.8 * len(found), (described, len(found))
 
 
-def test_generation_task_writes_table3(trained, small_corpus, gold_lexicon_path, caplog) -> None:  # type: ignore[no-untyped-def]
+def test_generation_task_writes_table3(trained, small_corpus, gold_lexicon_path, caplog, capsys) -> None:  # type: ignore[no-untyped-def]
     run, common = trained
     overrides = [*common, f"run_dir={run}", "task=generation",
                  f"data.gold_lexicon={gold_lexicon_path}"]  # fmt: skip
@@ -125,7 +125,10 @@ def test_generation_task_writes_table3(trained, small_corpus, gold_lexicon_path,
     assert models == {"lsp_det", "lsp", "incremental"}
     assert len([d for d in report["descriptions"] if d["model"] == "lsp_det"]) == 8  # one per held-out scene
     json.dumps(report)
-    every = generation_task(_compose("evaluate", [*overrides, "task.objects=all", "task.variants=[lsp_det]"]))
+    capsys.readouterr()
+    every = generation_task(_compose("evaluate", [*overrides, "task.objects=all", "task.variants=[lsp_det]",
+                                                  "trainer.progress=true"]))  # fmt: skip
+    assert "fold 1 lsp_det ranking weights" in capsys.readouterr().err  # the tuning's progress bar
     described = [d for d in every["descriptions"] if d["model"] == "lsp_det"]
     corpus, _, _ = prepare(_compose("evaluate", overrides))
     held = {d["scene"] for d in described}

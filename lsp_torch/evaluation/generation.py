@@ -17,10 +17,12 @@ import time
 from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import replace
+from itertools import product
 from pathlib import Path
 from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
+from tqdm import tqdm
 
 from lsp_torch.config import gold_lexicon_path, resolve_path
 from lsp_torch.data.corpus import Corpus
@@ -86,24 +88,24 @@ def _objects(corpus: Corpus, test: Sequence[int], every_object: bool) -> tuple[l
     return [(sid, obj, n) for (sid, obj), n in sorted(counts.items())], untargeted
 
 
-def _tune(gen: Generator, targets: list[tuple[str, str, int]], corpus: Corpus, perceived: dict,
-          gold: GoldLexicon, grid: DictConfig) -> dict[str, Any]:  # fmt: skip
+def _tune(gen: Generator, targets: list[tuple[str, str, int]], corpus: Corpus, perceived: dict, gold: GoldLexicon,
+          grid: DictConfig, description: str = "", progress: bool = False) -> dict[str, Any]:  # fmt: skip
     """Set ``gen``'s ranking weights to the grid point with the best Table III unique (then relations) on
     ``targets`` (a fold's training scenes: never the scenes the fold reports on); returns the choice."""
     base, best = gen.settings, None
     targets = sorted(targets, key=lambda t: (-t[2], t[0], t[1]))[: int(grid.max_targets)]
-    for lw in grid.lsp_weight:
-        for rw in grid.relation_weight:
-            gen.settings = replace(base, lsp_weight=float(lw), relation_weight=float(rw))
-            rows = []
-            for sid, obj, weight in targets:
-                seg = perceived[sid].segment_of(obj)
-                d = gen.describe(perceived[sid].features, seg) if seg is not None else None
-                rows.append((judge(d.text, corpus.scenes[sid], obj, gold) if d else miss(), weight, None))
-            row = aggregate(rows)
-            key = (row["unique"], row["relations"])
-            if best is None or key > best[0]:
-                best = (key, gen.settings)
+    points = list(product(grid.lsp_weight, grid.relation_weight))
+    for lw, rw in tqdm(points, desc=f"{description} ranking weights", disable=not progress, leave=False):
+        gen.settings = replace(base, lsp_weight=float(lw), relation_weight=float(rw))
+        rows = []
+        for sid, obj, weight in targets:
+            seg = perceived[sid].segment_of(obj)
+            d = gen.describe(perceived[sid].features, seg) if seg is not None else None
+            rows.append((judge(d.text, corpus.scenes[sid], obj, gold) if d else miss(), weight, None))
+        row = aggregate(rows)
+        key = (row["unique"], row["relations"])
+        if best is None or key > best[0]:
+            best = (key, gen.settings)
     gen.settings = best[1]  # type: ignore[index]
     return {"lsp_weight": gen.settings.lsp_weight, "relation_weight": gen.settings.relation_weight,
             "unique_on_training_scenes": best[0][0], "targets": len(targets)}  # type: ignore[index]  # fmt: skip
@@ -186,8 +188,9 @@ def generation_task(cfg: DictConfig) -> dict[str, Any]:
             gen = fit_generator(model, train_tokens, settings)
             if tune is not None:
                 train_targets, _ = _objects(corpus, fold.train, False)
-                tuned.setdefault(v, []).append({"fold": fold.index,
-                                                **_tune(gen, train_targets, corpus, perceived, gold, tune)})
+                choice = _tune(gen, train_targets, corpus, perceived, gold, tune, f"fold {fold.index} {v}",
+                               bool(cfg.trainer.get("progress", False)))
+                tuned.setdefault(v, []).append({"fold": fold.index, **choice})
                 log.info("fold %d %s: ranking weights %s / %s chosen on %d training targets (%.0f s)", fold.index,
                          v, gen.settings.lsp_weight, gen.settings.relation_weight, tuned[v][-1]["targets"],
                          time.perf_counter() - t0)  # fmt: skip
