@@ -20,6 +20,7 @@ report_path: null  # JSON report; relative paths are taken from where the comman
 split: scene       # task=denotation: held-out scene groups, or participant
 folds: 5
 dev_folds: 0       # as in train.yaml: k >= 2 evaluates on development folds inside the training folds
+dev_splits: 1      # as in train.yaml: how many of the k inner splits are held out in turn
 n_jobs: 2
 torch_threads: 1   # intra-op threads a process (as in train.yaml)
 run_dir: null      # task=denotation|generation: trained runs, one folder per model variant (trained first when missing)

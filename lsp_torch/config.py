@@ -8,6 +8,7 @@ from pathlib import Path
 from omegaconf import DictConfig, OmegaConf
 
 from lsp_torch.data.corpus import Corpus, load_corpus
+from lsp_torch.data.folds import Fold, make_folds
 from lsp_torch.errors import ConfigError
 from lsp_torch.perception.features import FeatureParams
 from lsp_torch.perception.rgbd import DepthParams
@@ -70,6 +71,13 @@ def corpus_from_cfg(cfg: DictConfig) -> Corpus:
 
         return load_interactions(data_root(cfg))
     return load_corpus(data_root(cfg))
+
+
+def folds_from_cfg(corpus: Corpus, cfg: DictConfig) -> list[Fold]:
+    """The folds a run trains and reports: ``split``, ``folds``, ``seed``, and its development folds
+    (``dev_folds``, ``dev_splits``; runs saved before ``dev_splits`` existed held out one inner split)."""
+    return make_folds(corpus, cfg.split, int(cfg.folds), int(cfg.seed), int(cfg.get("dev_folds") or 0),
+                      int(cfg.get("dev_splits") or 1))
 
 
 def gold_lexicon_path(cfg: DictConfig) -> Path:
@@ -137,6 +145,6 @@ def validate_train_cfg(cfg: DictConfig) -> None:
     _checked(cfg, "trainer.optimizer", str, choices=("sgd", "adagrad", "adam"))
     subset = cfg.get("fold_subset")
     if subset is not None:
-        folds = int(cfg.folds)
+        folds = int(cfg.folds) * (int(cfg.get("dev_splits") or 1) if cfg.get("dev_folds") else 1)
         if not all(isinstance(i, int) and 0 <= i < folds for i in subset):
             raise ConfigError(f"fold_subset={list(subset)}: must list fold indices between 0 and {folds - 1}")

@@ -21,9 +21,9 @@ import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
 
-from lsp_torch.config import corpus_from_cfg, perceiver_from_cfg, resolve_path, validate_train_cfg
+from lsp_torch.config import corpus_from_cfg, folds_from_cfg, perceiver_from_cfg, resolve_path, validate_train_cfg
 from lsp_torch.data.corpus import Corpus, CorpusError
-from lsp_torch.data.folds import Fold, make_folds
+from lsp_torch.data.folds import Fold
 from lsp_torch.errors import InputError, first_line
 from lsp_torch.io import atomic_torch_save, atomic_write_json, atomic_write_text
 from lsp_torch.learning.data import Instance, make_instances
@@ -110,7 +110,7 @@ def prepare(cfg: DictConfig) -> tuple[Corpus, dict[str, PerceivedScene], list[Fo
     corpus = corpus_from_cfg(cfg)
     if not corpus.examples:
         raise CorpusError(f"{corpus.root}: no usable description ({len(corpus.skipped)} rows skipped)")
-    folds = make_folds(corpus, cfg.split, int(cfg.folds), int(cfg.seed), int(cfg.get("dev_folds") or 0))
+    folds = folds_from_cfg(corpus, cfg)
     perceiver = perceiver_from_cfg(cfg)
     perceived = {sid: perceiver(scene) for sid, scene in corpus.scenes.items()}
     return corpus, perceived, folds
@@ -269,6 +269,7 @@ def _train_locked(cfg: DictConfig, out: Path) -> dict[str, Any]:
         "split": cfg.split,
         "segmentation": cfg.segmentation.mode,
         "dev_folds": int(cfg.get("dev_folds") or 0),  # > 0: every figure is on development folds, not test folds
+        "dev_splits": int(cfg.get("dev_splits") or 1),
     }
     fallbacks = sum(h.get("presupposition_relaxed", 0.0) for r in per_fold for h in r["history"][-1:])
     metrics["presupposition_relaxed_last_epoch"] = fallbacks

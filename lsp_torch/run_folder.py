@@ -35,7 +35,8 @@ NOT_DECIDING = ("run_dir", "n_jobs", "torch_threads", "fold_subset", "paths", "l
                 "trainer.resume",
                 "trainer.eval_every",  # per-epoch curves only: the fold's model and its final report are the same
                 "trainer.retrain",  # the name trainer.overwrite had before run folders were checked
-                "trainer.overwrite", "data.generator.workers", "hparams_search", "experiment")  # fmt: skip
+                "trainer.overwrite", "data.generator.workers", "hparams_search", "experiment",
+                "dev_splits")  # fmt: skip  (which inner splits a run holds out, not what fold i is: data/folds.py)
 #: Keys whose values are paths, compared after resolving them (the same corpus seen from another folder).
 PATH_KEYS = ("data.root", "data.gold_lexicon")
 #: Keys added to the config after runs were saved, with the value that does what runs without them did: a

@@ -113,6 +113,27 @@ def test_development_folds_lie_inside_the_training_part(gre3d3, split):
         make_folds(gre3d3, "scene", 5, seed=0, dev_folds=9)
 
 
+def test_a_full_inner_cross_validation_holds_out_every_training_unit_once_a_fold(gre3d3):
+    """dev_splits=4 of dev_folds=4: fold j*5+f holds out inner split j of test fold f, the four splits of a fold
+    cover its training scene groups exactly once, the first five folds are dev_splits=1's, and no split ever
+    holds out a test group of its fold."""
+    outer = make_folds(gre3d3, "scene", 5, seed=0)
+    one = make_folds(gre3d3, "scene", 5, seed=0, dev_folds=4)
+    full = make_folds(gre3d3, "scene", 5, seed=0, dev_folds=4, dev_splits=4)
+    assert [f.index for f in full] == list(range(20)) and full[:5] == one
+    for o in outer:
+        splits = [full[j * 5 + o.index] for j in range(4)]
+        held = [g for d in splits for g in d.held_out]
+        assert sorted(held) == sorted({gre3d3.scenes[gre3d3.examples[i].scene_id].group for i in o.train})
+        for d in splits:
+            assert set(d.train) | set(d.test) == set(o.train) and not set(d.train) & set(d.test)
+    for bad, match in ((5, "dev_splits=5: must be 1 to dev_folds=4"), (0, "dev_splits=0")):
+        with pytest.raises(ConfigError, match=match):
+            make_folds(gre3d3, "scene", 5, seed=0, dev_folds=4, dev_splits=bad)
+    with pytest.raises(ConfigError, match="only development folds have inner splits"):
+        make_folds(gre3d3, "scene", 5, seed=0, dev_splits=2)
+
+
 def test_other_corpus_in_layout_reads_the_same(tmp_path, gre3d3_root):
     copy = tmp_path / "copy"
     shutil.copytree(gre3d3_root, copy)

@@ -10,6 +10,7 @@ from hydra import compose, initialize_config_dir
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
 from lsp_torch.config import PROJECT_ROOT
+from lsp_torch.errors import ConfigError
 from lsp_torch.experiment import model_settings, train, trainer_settings
 from lsp_torch.learning.model import ModelSettings
 from lsp_torch.learning.trainer import TrainerSettings
@@ -143,6 +144,22 @@ def test_development_folds_train_and_report_inside_the_training_part(small_corpu
     assert not set(blob["held_out"]) & set(test_blob["held_out"])
     with pytest.raises(RunFolderError, match="dev_folds: saved 2, asked 0"):  # a development model never reports
         train(_cfg(common), tmp_path / "dev")
+
+
+def test_more_inner_splits_extend_a_development_run_without_retraining_it(small_corpus, tmp_path):
+    """dev_splits=2 on a dev_folds=2 run: fold 0 is the run's own (loaded, not retrained), fold 2 holds out fold
+    0's other training group, and the metrics pool both."""
+    common = ["trainer=fast", "folds=2", *on_corpus(small_corpus), "logger=none", "dev_folds=2",
+              f"paths.cache_dir={tmp_path / 'cache'}"]  # fmt: skip
+    train(_cfg([*common, "fold_subset=[0]"]), tmp_path / "dev")
+    first = (tmp_path / "dev" / "fold0" / "model.pt").stat().st_mtime_ns
+    m = train(_cfg([*common, "dev_splits=2", "fold_subset=[0,2]"]), tmp_path / "dev")
+    assert (tmp_path / "dev" / "fold0" / "model.pt").stat().st_mtime_ns == first
+    assert m["dev_splits"] == 2 and len(m["per_fold"]) == 2 and m["examples"] == 24
+    held = [set(torch.load(tmp_path / "dev" / f"fold{i}" / "model.pt", weights_only=False)["held_out"]) for i in (0, 2)]
+    assert len(held[0]) == len(held[1]) == 1 and not held[0] & held[1]
+    with pytest.raises(ConfigError, match="fold_subset=\\[4\\]: must list fold indices between 0 and 3"):
+        train(_cfg([*common, "dev_splits=2", "fold_subset=[4]"]), tmp_path / "dev")
 
 
 @pytest.mark.parametrize("model", GROUPS["model"])

@@ -49,7 +49,8 @@ def _variant_cfg(cfg: DictConfig, variant: str, by_generator: bool = False) -> D
     (``task.train_overrides`` come last). The corpus is named by its folder, or with ``by_generator`` a
     generated corpus by its generator settings, as a ``train.py`` run names it."""
     overrides = [f"model={variant}", f"split={cfg.split}", f"seed={cfg.seed}", f"folds={cfg.folds}",
-                 f"dev_folds={int(cfg.get('dev_folds') or 0)}", f"segmentation={cfg.segmentation.mode}",
+                 f"dev_folds={int(cfg.get('dev_folds') or 0)}", f"dev_splits={int(cfg.get('dev_splits') or 1)}",
+                 f"segmentation={cfg.segmentation.mode}",
                  f"data={cfg.data.name}",
                  f"paths.cache_dir={resolve_path(cfg.paths.cache_dir)}", f"solver={cfg.solver.name}",
                  f"n_jobs={cfg.n_jobs}", f"torch_threads={cfg.torch_threads}"]  # fmt: skip
@@ -283,6 +284,7 @@ def denotation_task(cfg: DictConfig) -> dict:
     report.update({
         "split": cfg.split,
         "dev_folds": int(cfg.get("dev_folds") or 0),  # > 0: every figure is on development folds
+        "dev_splits": int(cfg.get("dev_splits") or 1),
         "segmentation": cfg.segmentation.mode,
         "examples": sum(sizes),
         "probes": probes.report() if tables else {},

@@ -29,9 +29,8 @@ from fastapi.responses import HTMLResponse, JSONResponse, Response
 from omegaconf import DictConfig, OmegaConf
 from pydantic import BaseModel, Field
 
-from lsp_torch.config import corpus_from_cfg, perceiver_from_cfg, resolve_path
+from lsp_torch.config import corpus_from_cfg, folds_from_cfg, perceiver_from_cfg, resolve_path
 from lsp_torch.data.corpus import Track
-from lsp_torch.data.folds import make_folds
 from lsp_torch.data.interactions import InteractionLog, load_interactions
 from lsp_torch.evaluation.generation import generation_settings
 from lsp_torch.experiment import block_powers, fold_model_path, model_settings
@@ -308,8 +307,7 @@ def _start_model(cfg: DictConfig, source: SceneSource) -> tuple[LSPModel, list[s
         blob = torch.load(path, weights_only=False)
         run_cfg = OmegaConf.create(blob["config"])
         corpus = corpus_from_cfg(run_cfg)
-        fold = make_folds(corpus, run_cfg.split, int(run_cfg.folds), int(run_cfg.seed),
-                          int(run_cfg.get("dev_folds") or 0))[int(cfg.fold)]
+        fold = folds_from_cfg(corpus, run_cfg)[int(cfg.fold)]
         return LSPModel.from_state_dict(blob["model"], cfg.solver.name), [corpus.examples[i].text for i in fold.train]
     feats = [source.get(i).perceived.features for i in range(min(len(source), 50))]
     norm = FeatureNormalizer.fit(feats, block_powers(cfg))
