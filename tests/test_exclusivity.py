@@ -198,3 +198,41 @@ def test_on_top_of_learns_to_be_false_of_a_ball_in_front_of_a_cube():
     with_prior, without = _top_on_front_pairs(1.0), _top_on_front_pairs(0.0)
     assert (with_prior < -0.5).all()  # in front of the cube, so not on top of it
     assert (without > 0).sum() >= len(without) // 2  # without the prior nothing says so
+
+
+def _colour_scores(experiment: str, root, tmp_path) -> dict[str, tuple[list[float], list[float]]]:  # type: ignore[no-untyped-def]
+    """GRE3D3 development fold 0 (seed 0) trained under ``experiment``: each colour word's scores on the fold's
+    held-out objects of its colour and of the others."""
+    from hydra import compose, initialize_config_dir
+
+    from lsp_torch.config import PROJECT_ROOT
+    from lsp_torch.experiment import prepare, train
+
+    with initialize_config_dir(config_dir=str(PROJECT_ROOT / "conf"), version_base="1.3"):
+        cfg = compose("train", overrides=[f"experiment={experiment}", "data=gre3d3", f"data.root={root}",
+                                          "dev_folds=4", "fold_subset=[0]", "n_jobs=1", "logger=none", "seed=0",
+                                          f"paths.cache_dir={tmp_path / 'cache'}"])  # fmt: skip
+    train(cfg, tmp_path / experiment)
+    corpus, perceived, folds = prepare(cfg)
+    blob = torch.load(tmp_path / experiment / "fold0" / "model.pt", weights_only=False)
+    model = LSPModel.from_state_dict(blob["model"], "lp")
+    out: dict[str, tuple[list[float], list[float]]] = {c: ([], []) for c in ("blue", "green", "red", "yellow")}
+    for sid in sorted({corpus.examples[i].scene_id for i in folds[0].test}):
+        with torch.no_grad():
+            cat, _ = model.scene_scores(perceived[sid].features)
+        for o in corpus.scenes[sid].objects:
+            for c, (own, other) in out.items():
+                s = float(cat[model.grounding.cat_index[c], perceived[sid].object_segment[o.id]])
+                (own if o.color == c else other).append(s)
+    return out
+
+
+@pytest.mark.slow
+def test_colour_words_learn_their_colour_only_under_the_prior(gre3d3_root, tmp_path):
+    """On GRE3D3 the hinge lets size and shape carry a colour word ("red" scores the blue objects of fold 0 above
+    the red ones); with the colours competing on every training segment each is positive on its colour and
+    negative on the others' held-out objects."""
+    for c, (own, other) in _colour_scores("exclusive_words", gre3d3_root, tmp_path).items():
+        assert min(own) > 0 > max(other), c
+    plain = _colour_scores("object_nouns", gre3d3_root, tmp_path)
+    assert any(min(own) < max(other) for own, other in plain.values())

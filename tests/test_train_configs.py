@@ -29,7 +29,7 @@ GROUPS = {
     "trainer": ["default", "fast"],
     "logger": ["tensorboard", "none"],
     "experiment": ["oracle_boxes", "by_participant", "smoke", "explanation_labels", "shape_bias", "object_nouns",
-                   "relation_words", "proximity"],
+                   "relation_words", "proximity", "exclusive_words"],
     "data": ["gre3d3", "synthetic"],
 }
 
@@ -69,6 +69,13 @@ def test_proximity_is_the_object_nouns_with_proximity_relation_features():
     nouns, proximity = _cfg(["experiment=object_nouns"]), _cfg(["experiment=proximity"])
     assert proximity.features.proximity_relations and not nouns.features.proximity_relations
     assert trainer_settings(proximity) == trainer_settings(nouns)
+
+
+def test_exclusive_words_are_the_object_nouns_with_the_exclusivity_prior():
+    nouns, words = trainer_settings(_cfg(["experiment=object_nouns"])), trainer_settings(
+        _cfg(["experiment=exclusive_words"]))
+    assert words.exclusivity.weight == 0.3 and nouns.exclusivity.weight == 0.0
+    assert words.object_kind == nouns.object_kind and words.shape_bias == nouns.shape_bias
 
 
 def test_the_interactive_page_takes_an_experiments_priors():

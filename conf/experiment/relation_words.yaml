@@ -7,7 +7,8 @@
 # 0-2; session 23), never on the test folds: unique 0.702 object nouns, 0.849 with relations 0.3, 0.533 with 1.0.
 # The same development folds do not choose it for finding objects (all objects 0.958 object nouns, 0.916 with
 # 0.3, 0.868 with 1.0), so experiment=object_nouns stays the denotation setting. The margin is the exclusivity
-# prior's 1, not tuned.
+# prior's 1, not tuned. The full inner cross-validation (dev_folds=4 dev_splits=4, seeds 0-2; session 28) does not
+# choose it: unique 0.700 against the object nouns' 0.692 and experiment=exclusive_words' 0.757 (the choice).
 defaults:
   - object_nouns
 
