@@ -50,7 +50,7 @@ ADDED_KEYS = {"model.soft_penalty": 1.0, "dev_folds": 0, "data.generator.scene.s
               "trainer.explanation_labels.relations": 0.0, "trainer.explanation_labels.categories": 0.0,
               "trainer.explanation_labels.margin": 1.0, "trainer.explanation_labels.unlabelled": 0.1,
               "trainer.explanation_labels.referent_words": True, "trainer.explanation_labels.warmup": 0,
-              "trainer.explanation_labels.presupposed": 0.0,
+              "trainer.explanation_labels.presupposed": 0.0, "trainer.explanation_labels.relations_unruled": False,
               "trainer.shape_bias.ignore": [], "trainer.shape_bias.adjectives": [],
               "trainer.object_kind.weight": 0.0, "trainer.object_kind.margin": 1.0,
               "trainer.calibration.rounds": 0, "trainer.calibration.relations": True,

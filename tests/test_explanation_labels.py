@@ -160,3 +160,42 @@ def test_the_objects_a_the_rules_out_are_taught_no_cube():
     off = _cube_everywhere(ExplanationLabelSettings())
     assert (on[:, [0, 2]] < -1.0).all() and not (off[:, [0, 2]] < -1.0).all()
     assert (on[:, 1] > 0).all()
+
+
+def _unruled_world(n: int = 8, seed: int = 0):  # type: ignore[no-untyped-def]
+    """One ball, the cube beside it and a second cube farther off: "the red ball beside the blue cube" rules
+    nothing out (the colours alone pick both), as GRE3D3's "the ball in front of the cube" in a one-ball scene."""
+    rng = np.random.default_rng(seed)
+    scenes, said = {}, []
+    for k in range(n):
+        c = rng.permutation(COLOURS)
+        sid = str(k)
+        objects = [(str(c[0]), "ball"), (str(c[1]), "cube"), (str(c[2]), "cube")]
+        scenes[sid] = _scene(objects, rng, [0.0, 1.0, 1.0 + float(rng.uniform(1.5, 2.5))])
+        said += [(f"the {c[0]} ball beside the {c[1]} cube", sid, 0), (f"the {c[0]} ball", sid, 0),
+                 (f"the {c[1]} cube", sid, 1), (f"the {c[2]} cube", sid, 2)]  # fmt: skip
+    insts = _instances(said)
+    lex = induce_lexicon([i.text for i in insts], "lsp_det")
+    model = LSPModel(lex, FeatureNormalizer.fit(scenes.values()), 8, 2, ModelSettings(determiners="lsp_det"), "lp",
+                     seed=0, init_scale=0.1)  # fmt: skip
+    return scenes, insts, model
+
+
+def _beside_unruled(labels: ExplanationLabelSettings) -> tuple[np.ndarray, np.ndarray]:
+    """The learned "beside" on (ball, the cube beside it) and on (ball, the far cube), scene by scene."""
+    scenes, insts, model = _unruled_world()
+    settings = TrainerSettings(epochs=10, lr=0.3, l2=1e-3, progress=False, eval_every=0, explanation_labels=labels)
+    Trainer(model, settings).fit(insts, scenes)
+    r = model.grounding.rel_index["beside-rel"]
+    with torch.no_grad():
+        rels = [model.scene_scores(scenes[sid])[1][r] for sid in sorted(scenes)]
+    return np.array([float(x[0, 1]) for x in rels]), np.array([float(x[0, 2]) for x in rels])
+
+
+def test_a_relation_is_taught_where_its_instance_rules_nothing_out_only_when_asked():
+    near_on, far_on = _beside_unruled(ExplanationLabelSettings(relations=1.0, relations_unruled=True))
+    assert (near_on > 0).all() and (far_on < 0).all()
+    # labels only where something is ruled out: this "beside" is never labelled, and the structured hinge, for
+    # which the colours decide, leaves it where it started
+    near_off, far_off = _beside_unruled(ExplanationLabelSettings(relations=1.0))
+    assert (near_off - far_off).mean() < 0.5 * (near_on - far_on).mean()

@@ -24,6 +24,7 @@ explanation_labels:  # the gold explanation's instances as labels: relied on tru
   referent_words: true  # label the referent's own words too (false: a landmark's only)
   warmup: 0          # epochs trained without the labels first
   presupposed: 0.0   # weight of the objects a "the" rules out: one of the phrase's words false of each (0: off)
+  relations_unruled: false  # label the relation pairs of instances that rule nothing out too (false: only where something is ruled out)
 shape_bias:          # object nouns do not read these category features (lsp_torch/learning/shape_bias.py)
   ignore: []         # geometry feature names or blocks; []: off, the paper's learner. Size and place:
                      # [area, width, height, centre_x, centre_y, left, top, right, bottom, area_vs_largest,

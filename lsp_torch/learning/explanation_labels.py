@@ -25,7 +25,9 @@ With ``referent_words`` false only a landmark's words are labelled: the referent
 hinge already supervises, and labelling them confirms whatever parse the explanation used.
 
 Training adds ``w · Σ_i u_i max(0, margin − y_i s_i) / #labelled`` per instance for relations (``w`` =
-``relations``, over instances with something ruled out) and for categories (``w`` = ``categories``), where ``y_i``
+``relations``, over instances with something ruled out, or with ``relations_unruled`` every instance that relies on
+a pair: in a scene with one ball "the ball in front of the cube" rules nothing out, and without it "in front of"
+is taught nothing there) and for categories (``w`` = ``categories``), where ``y_i``
 is +1 relied on and −1 otherwise, and ``u_i`` is 1 for the relied-on and ruled-out instances and ``unlabelled``
 for the rest; the presupposed negatives add ``presupposed · mean_e max(0, margin + min_k s_k(e))``. An explanation
 whose presuppositions were relaxed labels nothing.
@@ -58,6 +60,7 @@ class ExplanationLabelSettings:
     referent_words: bool = True  # label the referent's own words too (else a landmark's only)
     warmup: int = 0  # epochs trained without the labels, so that they come from a parser that has learned
     presupposed: float = 0.0  # weight of the objects a "the" rules out (0: off)
+    relations_unruled: bool = False  # label the relation pairs of an instance that rules nothing out too
 
 
 @dataclass(frozen=True)
@@ -192,7 +195,7 @@ def explanation_label_loss(
         scores = cat[[cat_index[p] for p, _ in inst], [e for _, e in inst]]
         u = torch.tensor([1.0] * len(known) + [settings.unlabelled] * len(others), dtype=cat.dtype)
         terms.append(settings.categories * _hinge(scores, len(known), u, settings.margin) / len(known))
-    if settings.relations > 0 and labels.negatives:
+    if settings.relations > 0 and (labels.negatives or (settings.relations_unruled and labels.positives)):
         known_pairs = set(labels.positives) | set(labels.negatives)
         others_r = [(p, a, b) for p in gold.rel_slots for a in range(E) for b in range(E)
                     if a != b and (p, a, b) not in known_pairs]  # fmt: skip
