@@ -3,6 +3,7 @@ event files hold the scalars, text, images and hparams."""
 
 import json
 import shutil
+from dataclasses import replace
 
 import pytest
 import torch
@@ -29,7 +30,7 @@ GROUPS = {
     "trainer": ["default", "fast"],
     "logger": ["tensorboard", "none"],
     "experiment": ["oracle_boxes", "by_participant", "smoke", "explanation_labels", "shape_bias", "object_nouns",
-                   "relation_words", "proximity", "exclusive_words"],
+                   "relation_words", "proximity", "exclusive_words", "relation_labels"],
     "data": ["gre3d3", "synthetic"],
 }
 
@@ -76,6 +77,14 @@ def test_exclusive_words_are_the_object_nouns_with_the_exclusivity_prior():
         _cfg(["experiment=exclusive_words"]))
     assert words.exclusivity.weight == 0.3 and nouns.exclusivity.weight == 0.0
     assert words.object_kind == nouns.object_kind and words.shape_bias == nouns.shape_bias
+
+
+def test_relation_labels_are_the_exclusive_words_with_the_relation_labels_only():
+    words, labels = trainer_settings(_cfg(["experiment=exclusive_words"])), trainer_settings(
+        _cfg(["experiment=relation_labels"]))
+    assert labels.explanation_labels.relations == 1.0 and labels.explanation_labels.categories == 0.0
+    assert words.explanation_labels.relations == 0.0
+    assert replace(labels, explanation_labels=words.explanation_labels) == words
 
 
 def test_the_interactive_page_takes_an_experiments_priors():
