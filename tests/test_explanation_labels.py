@@ -16,23 +16,34 @@ from tests.test_learning import COLOURS, _scene
 ON = ExplanationLabelSettings(relations=1.0, margin=1.0, unlabelled=0.3)
 
 
-def _world(n: int = 8, seed: int = 0):  # type: ignore[no-untyped-def]
-    """A ball beside a cube and a second ball farther off; people point at the near ball."""
+def _learner(scenes, said):  # type: ignore[no-untyped-def]
+    """The instances of (text, scene, pointed-at segment) triples and an untrained LSP+det model for them."""
+    insts = _instances(said)
+    lex = induce_lexicon([i.text for i in insts], "lsp_det")
+    model = LSPModel(lex, FeatureNormalizer.fit(scenes.values()), 8, 2, ModelSettings(determiners="lsp_det"), "lp",
+                     seed=0, init_scale=0.1)  # fmt: skip
+    return insts, model
+
+
+def _world(n: int = 8, seed: int = 0, far: str = "ball"):  # type: ignore[no-untyped-def]
+    """A ball beside a cube and a second object farther off; people point at the near ball. With a far ball "the
+    ball beside the cube" rules it out; with a far cube "the red ball beside the blue cube" rules nothing out (the
+    colours alone pick both), as GRE3D3's "the ball in front of the cube" in a one-ball scene."""
     rng = np.random.default_rng(seed)
     scenes, said = {}, []
     for k in range(n):
         c = rng.permutation(COLOURS)
         sid = str(k)
-        objects = [(str(c[0]), "ball"), (str(c[1]), "cube"), (str(c[2]), "ball")]
-        far = 1.0 + float(rng.uniform(1.5, 2.5))
-        scenes[sid] = _scene(objects, rng, [0.0, 1.0, far])  # relation features: minus the distance
-        said += [(f"the {c[0]} ball", sid, 0), (f"the ball beside the {c[1]} cube", sid, 0),
-                 ("the ball beside the cube", sid, 0), (f"the {c[1]} cube", sid, 1)]  # fmt: skip
-    insts = _instances(said)
-    lex = induce_lexicon([i.text for i in insts], "lsp_det")
-    model = LSPModel(lex, FeatureNormalizer.fit(scenes.values()), 8, 2, ModelSettings(determiners="lsp_det"), "lp",
-                     seed=0, init_scale=0.1)  # fmt: skip
-    return scenes, insts, model
+        objects = [(str(c[0]), "ball"), (str(c[1]), "cube"), (str(c[2]), far)]
+        x_far = 1.0 + float(rng.uniform(1.5, 2.5))
+        scenes[sid] = _scene(objects, rng, [0.0, 1.0, x_far])  # relation features: minus the distance
+        if far == "ball":
+            said += [(f"the {c[0]} ball", sid, 0), (f"the ball beside the {c[1]} cube", sid, 0),
+                     ("the ball beside the cube", sid, 0), (f"the {c[1]} cube", sid, 1)]  # fmt: skip
+        else:
+            said += [(f"the {c[0]} ball beside the {c[1]} cube", sid, 0), (f"the {c[0]} ball", sid, 0),
+                     (f"the {c[1]} cube", sid, 1), (f"the {c[2]} cube", sid, 2)]  # fmt: skip
+    return scenes, *_learner(scenes, said)
 
 
 def test_the_pairs_a_the_rules_out_are_the_other_ball_and_the_cube():
@@ -162,28 +173,9 @@ def test_the_objects_a_the_rules_out_are_taught_no_cube():
     assert (on[:, 1] > 0).all()
 
 
-def _unruled_world(n: int = 8, seed: int = 0):  # type: ignore[no-untyped-def]
-    """One ball, the cube beside it and a second cube farther off: "the red ball beside the blue cube" rules
-    nothing out (the colours alone pick both), as GRE3D3's "the ball in front of the cube" in a one-ball scene."""
-    rng = np.random.default_rng(seed)
-    scenes, said = {}, []
-    for k in range(n):
-        c = rng.permutation(COLOURS)
-        sid = str(k)
-        objects = [(str(c[0]), "ball"), (str(c[1]), "cube"), (str(c[2]), "cube")]
-        scenes[sid] = _scene(objects, rng, [0.0, 1.0, 1.0 + float(rng.uniform(1.5, 2.5))])
-        said += [(f"the {c[0]} ball beside the {c[1]} cube", sid, 0), (f"the {c[0]} ball", sid, 0),
-                 (f"the {c[1]} cube", sid, 1), (f"the {c[2]} cube", sid, 2)]  # fmt: skip
-    insts = _instances(said)
-    lex = induce_lexicon([i.text for i in insts], "lsp_det")
-    model = LSPModel(lex, FeatureNormalizer.fit(scenes.values()), 8, 2, ModelSettings(determiners="lsp_det"), "lp",
-                     seed=0, init_scale=0.1)  # fmt: skip
-    return scenes, insts, model
-
-
 def _beside_unruled(labels: ExplanationLabelSettings) -> tuple[np.ndarray, np.ndarray]:
     """The learned "beside" on (ball, the cube beside it) and on (ball, the far cube), scene by scene."""
-    scenes, insts, model = _unruled_world()
+    scenes, insts, model = _world(far="cube")
     settings = TrainerSettings(epochs=10, lr=0.3, l2=1e-3, progress=False, eval_every=0, explanation_labels=labels)
     Trainer(model, settings).fit(insts, scenes)
     r = model.grounding.rel_index["beside-rel"]
