@@ -76,3 +76,43 @@ def test_a_relation_true_of_every_pair_is_made_false_of_the_pairs_a_the_rules_ou
     calibrate(model, insts, partial(_cached, trainer._chart(insts)), scenes.__getitem__, CalibrationSettings(rounds=2))
     after = _scores(model, scenes, "beside-rel")
     assert (after[:, 0, 1] > 0).all() and ((after[:, 2, 1] < 0) == (trained[:, 2, 1] < 0)).all()
+
+
+def test_the_balanced_shift_weighs_the_two_labels_alike():
+    s, y = np.array([-1.0, 0.5, 1.0, 1.5, 2.0, 3.0]), np.array([0, 0, 0, 0, 0, 1], bool)
+    assert best_shift(s, y) == pytest.approx(-2.5)  # one positive among five: most labels agree above all
+    assert best_shift(s, y, balanced=True) == pytest.approx(-2.5)  # separable: the same threshold
+    s, y = np.array([-1.0, 0.5, 1.0, 2.0, 2.5, 3.0, 4.0]), np.array([0, 0, 0, 1, 0, 0, 1], bool)
+    assert best_shift(s, y) == pytest.approx(-3.5)  # 6 of 7 right with the positive at 2.0 called false
+    # both positives true with two of five negatives (1 - 2/5) beats one of two with none (1/2 - 0)
+    assert best_shift(s, y, balanced=True) == pytest.approx(-1.5)
+
+
+def test_youden_makes_a_relation_false_of_the_pairs_no_description_rules_out():
+    """Trained on "the ball beside the cube" (one of two balls), "beside" holds of the far ball and the cube in a
+    scene whose descriptions never made it false there. Raised by 3 and calibrated, the explained rule puts it
+    back where it was, true of that pair still; the Youden rule reads the relied-on pairs against all pairs of the
+    training scenes and makes it false of the far ball in every scene, the pointed-at ball still beside its cube."""
+    scenes, insts, model = _world()
+    trainer = Trainer(model, TrainerSettings(epochs=10, lr=0.3, l2=1e-3, progress=False, eval_every=0))
+    trainer.fit(insts, scenes)
+    trained = _scores(model, scenes, "beside-rel")
+    assert (trained[:, 0, 1] > 0).all() and (trained[:, 2, 1] > 0).any()
+    with torch.no_grad():
+        model.grounding.rel_bias[model.grounding.rel_index["beside-rel"]] += 3.0
+    chart = partial(_cached, trainer._chart(insts))
+    calibrate(model, insts, chart, scenes.__getitem__, CalibrationSettings(rounds=2, categories=False))
+    explained = _scores(model, scenes, "beside-rel")
+    assert (explained[:, 0, 1] > 0).all() and (explained[:, 2, 1] > 0).any()
+    balls = _scores(model, scenes, "ball")
+    report = calibrate(model, insts, chart, scenes.__getitem__,
+                       CalibrationSettings(rounds=2, categories=False, relation_rule="youden"))  # fmt: skip
+    after = _scores(model, scenes, "beside-rel")
+    assert (after[:, 0, 1] > 0).all() and (after[:, 2, 1] < 0).all()
+    assert report.shifts["beside-rel"] < 0 and "ball" not in report.shifts
+    assert np.array_equal(_scores(model, scenes, "ball"), balls)  # categories: not moved
+
+
+def test_an_unknown_relation_rule_is_refused():
+    with pytest.raises(ValueError, match="relation_rule"):
+        CalibrationSettings(relation_rule="mean")

@@ -9,6 +9,13 @@ threshold that agrees with most of those truth values (pooled over the training 
 smallest shift), which changes no ranking, only where each word starts to hold and, with it, how the knowledge
 base trades one word of a conjunction against another ("the blue cube" met by calling the cube not blue). The
 explanations then change with the biases, so it runs for a few rounds.
+
+A relation is seldom forced false: in GRE3D3's one-ball scenes "the ball in front of the cube" rules nothing out,
+so "in front of" keeps holding of most pairs. ``relation_rule="youden"`` instead puts each relation's threshold
+where it best tells the pairs the explanations rely on from all pairs of the training scenes (the most true
+positive rate less false positive rate, the unlabelled pairs counted as false). Where the relied-on pairs are a
+sample of the true ones that does not depend on their scores, that is the threshold that does the same for the
+pairs that do hold: the unlabelled true pairs lower both rates alike.
 """
 
 from __future__ import annotations
@@ -25,7 +32,14 @@ from lsp_torch.learning.explanation_labels import ExplanationLabels
 from lsp_torch.learning.model import Candidate, LSPModel
 from lsp_torch.perception.features import SceneFeatures
 
-__all__ = ["CalibrationSettings", "CalibrationReport", "best_shift", "calibrate"]
+#: Per scene, the relation pairs ``(relation, first, second)`` some training explanation relies on.
+Relied = dict[str, set[tuple[str, int, int]]]
+
+__all__ = ["CalibrationSettings", "CalibrationReport", "RELATION_RULES", "best_shift", "calibrate"]
+
+#: How a relation's threshold is chosen: from the instances the explanations decide, or by Youden's J between
+#: the pairs they rely on and all pairs of the training scenes.
+RELATION_RULES = ("explained", "youden")
 
 
 @dataclass(frozen=True)
@@ -34,6 +48,12 @@ class CalibrationSettings:
 
     rounds: int = 0  # rounds of re-explaining the training descriptions and moving the biases (0: off)
     relations: bool = True  # move the relation classifiers' biases too
+    categories: bool = True  # move the category classifiers' biases
+    relation_rule: str = "explained"  # one of RELATION_RULES
+
+    def __post_init__(self) -> None:
+        if self.relation_rule not in RELATION_RULES:
+            raise ValueError(f"trainer.calibration.relation_rule: {self.relation_rule!r}, not one of {RELATION_RULES}")
 
 
 @dataclass
@@ -45,22 +65,24 @@ class CalibrationReport:
     rounds: list[dict[str, float]] = field(default_factory=list)
 
 
-def best_shift(scores: np.ndarray, labels: np.ndarray) -> float:
-    """The bias shift ``δ`` for which ``scores + δ > 0`` agrees with the most ``labels``, the threshold taken
-    halfway between two neighbouring scores (or 0 where no threshold does better than the current one)."""
+def best_shift(scores: np.ndarray, labels: np.ndarray, balanced: bool = False) -> float:
+    """The bias shift ``δ`` for which ``scores + δ > 0`` agrees with the most ``labels`` (``balanced``: the most
+    true positive rate plus true negative rate), the threshold taken halfway between two neighbouring scores (or 0
+    where no threshold does better than the current one)."""
     s = np.asarray(scores, dtype=np.float64)
     y = np.asarray(labels, dtype=bool)
     order = np.argsort(s, kind="stable")
     s, y = s[order], y[order]
+    w = np.where(y, 1.0 / max(int(y.sum()), 1), 1.0 / max(int((~y).sum()), 1)) if balanced else np.ones(len(y))
     # Threshold between s[k-1] and s[k]: the first k are called false, the rest true.
-    agree = np.concatenate([[0], np.cumsum(~y)]) + np.concatenate([np.cumsum(y[::-1])[::-1], [0]])
+    agree = np.concatenate([[0], np.cumsum(w * ~y)]) + np.concatenate([np.cumsum((w * y)[::-1])[::-1], [0]])
     cuts = np.concatenate([[s[0] - 1.0], (s[:-1] + s[1:]) / 2, [s[-1] + 1.0]]) if len(s) else np.zeros(1)
     distinct = np.concatenate([[True], s[1:] > s[:-1], [True]]) if len(s) else np.ones(1, bool)
-    current = int((~y & (s <= 0)).sum() + (y & (s > 0)).sum())
+    current = float((w * (~y & (s <= 0))).sum() + (w * (y & (s > 0))).sum())
     best = agree[distinct].max()
-    if best <= current:
+    if best <= current + 1e-12:
         return 0.0
-    chosen = cuts[distinct][agree[distinct] == best]
+    chosen = cuts[distinct][agree[distinct] >= best - 1e-12]
     return float(-chosen[np.argmin(np.abs(chosen))])
 
 
@@ -71,13 +93,15 @@ def _explained(
     candidates: Callable[[Instance], list[Candidate]],
     features: Callable[[str], SceneFeatures],
     relations: bool,
-) -> tuple[dict[str, list[tuple[float, bool]]], dict[str, list[tuple[float, bool]]], int]:
+) -> tuple[dict[str, list[tuple[float, bool]]], dict[str, list[tuple[float, bool]]], Relied, int]:
     """Per predicate, the (score, truth value) of each instance a training description's gold explanation
     decides: those it relies on (true) and those its presuppositions make false (ruled out, or false although
     their score is positive). The rest keep the sign of their score whatever the threshold and say nothing of
-    it. Also how many descriptions had an explanation that met its presuppositions."""
+    it. Also, per scene, the relation pairs some explanation relies on, and how many descriptions had an
+    explanation that met its presuppositions."""
     cats: dict[str, list[tuple[float, bool]]] = {}
     rels: dict[str, list[tuple[float, bool]]] = {}
+    relied: Relied = {}
     explained = 0
     for inst in train:
         cands = candidates(inst)
@@ -105,6 +129,7 @@ def _explained(
         if not relations:
             continue
         r_truth = np.round(d.solution.relations(d.structure)) > 0.5
+        relied.setdefault(inst.scene_id, set()).update(labels.positives)
         pairs: dict[tuple[str, int, int], bool] = {pair: True for pair in labels.positives}
         for pair in labels.negatives:
             pairs.setdefault(pair, False)
@@ -115,7 +140,25 @@ def _explained(
                 pairs.setdefault((p, int(a), int(b)), False)
         for (p, a, b), y in pairs.items():
             rels.setdefault(p, []).append((float(rel_np[g.rel_index[p], a, b]), y))
-    return cats, rels, explained
+    return cats, rels, relied, explained
+
+
+def _relied_against_all(
+    model: LSPModel, relied: Relied, scenes: Sequence[str], features: Callable[[str], SceneFeatures]
+) -> dict[str, list[tuple[float, bool]]]:
+    """Per relation some explanation relies on, the (score, relied on) of every ordered pair of distinct objects
+    of the training scenes."""
+    g = model.grounding
+    used = sorted({p for pairs in relied.values() for p, _, _ in pairs})
+    out: dict[str, list[tuple[float, bool]]] = {p: [] for p in used}
+    for sid in scenes:
+        _, rel_np = model.numpy_scores(features(sid))
+        on = relied.get(sid, set())
+        n = rel_np.shape[-1]
+        for p in used:
+            m = rel_np[g.rel_index[p]]
+            out[p] += [(float(m[a, b]), (p, a, b) in on) for a in range(n) for b in range(n) if a != b]
+    return out
 
 
 def calibrate(
@@ -128,14 +171,20 @@ def calibrate(
     """Move the biases of ``model``'s classifiers in place (see the module docstring)."""
     report = CalibrationReport()
     g = model.grounding
+    youden = settings.relation_rule == "youden"
+    scenes = sorted({inst.scene_id for inst in train})
     for _ in range(settings.rounds):
-        cats, rels, explained = _explained(model, train, candidates, features, settings.relations)
+        cats, rels, relied, explained = _explained(model, train, candidates, features, settings.relations)
+        if youden and settings.relations:
+            rels = _relied_against_all(model, relied, scenes, features)
         moved, agree_before, agree_after, n = [], 0, 0, 0
-        for table, index, bias in ((cats, g.cat_index, g.cat_bias), (rels, g.rel_index, g.rel_bias)):
+        tables = [(cats, g.cat_index, g.cat_bias, False)] if settings.categories else []
+        tables.append((rels, g.rel_index, g.rel_bias, youden))
+        for table, index, bias, balanced in tables:
             for p, labelled in table.items():
                 s = np.array([v for v, _ in labelled])
                 y = np.array([t for _, t in labelled], dtype=bool)
-                delta = best_shift(s, y)
+                delta = best_shift(s, y, balanced)
                 agree_before += int(((s > 0) == y).sum())
                 agree_after += int(((s + delta > 0) == y).sum())
                 n += len(s)
