@@ -30,7 +30,7 @@ GROUPS = {
     "trainer": ["default", "fast"],
     "logger": ["tensorboard", "none"],
     "experiment": ["oracle_boxes", "by_participant", "smoke", "explanation_labels", "shape_bias", "object_nouns",
-                   "relation_words", "proximity", "exclusive_words", "relation_labels"],
+                   "relation_words", "proximity", "exclusive_words", "relation_labels", "relation_thresholds"],
     "data": ["gre3d3", "synthetic"],
 }
 
@@ -85,6 +85,14 @@ def test_relation_labels_are_the_exclusive_words_with_the_relation_labels_only()
     assert labels.explanation_labels.relations == 1.0 and labels.explanation_labels.categories == 0.0
     assert words.explanation_labels.relations == 0.0
     assert replace(labels, explanation_labels=words.explanation_labels) == words
+
+
+def test_relation_thresholds_are_the_relation_labels_with_the_relations_calibrated_by_youden():
+    labels, thresholds = trainer_settings(_cfg(["experiment=relation_labels"])), trainer_settings(
+        _cfg(["experiment=relation_thresholds"]))
+    assert labels.calibration.rounds == 0
+    assert thresholds.calibration == replace(labels.calibration, rounds=2, categories=False, relation_rule="youden")
+    assert replace(thresholds, calibration=labels.calibration) == labels
 
 
 def test_the_interactive_page_takes_an_experiments_priors():
