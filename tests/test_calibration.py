@@ -43,10 +43,12 @@ def _scores(model: LSPModel, scenes: dict, word: str) -> np.ndarray:
         return np.array([model.scene_scores(scenes[s])[1][g.rel_index[word]].numpy() for s in sorted(scenes)])
 
 
-def test_a_word_that_fires_on_every_object_is_brought_back_by_the_presuppositions_of_its_descriptions():
+@pytest.mark.parametrize("rule", ["explained", "youden"])
+def test_a_word_that_fires_on_every_object_is_brought_back_by_the_presuppositions_of_its_descriptions(rule):
     """"cube" is said only in "the cube" and "the red cube" (landmarks; object 1 of each scene). Raised by 3, it is
     true of every object; calibration puts it back between the cubes and the balls, in every scene, and moves
-    nothing else's ranking."""
+    nothing else's ranking: by the objects the presuppositions make false, or by the relied-on cubes against
+    every object."""
     scenes, insts, model, trainer = _trained()
     before = _scores(model, scenes, "cube")
     assert (before[:, 1] > 0).all() and (before[:, [0, 2]] < 0).all()  # learned right, at this threshold
@@ -54,7 +56,7 @@ def test_a_word_that_fires_on_every_object_is_brought_back_by_the_presupposition
         model.grounding.cat_bias[model.grounding.cat_index["cube"]] += 3.0
     assert (_scores(model, scenes, "cube") > 0).all()
     report = calibrate(model, insts, partial(_cached, trainer._chart(insts)), scenes.__getitem__,
-                       CalibrationSettings(rounds=2, relations=False))  # fmt: skip
+                       CalibrationSettings(rounds=2, relations=False, rule=rule))  # fmt: skip
     after = _scores(model, scenes, "cube")
     assert (after[:, 1] > 0).all() and (after[:, [0, 2]] < 0).all()
     assert np.allclose(after - before, (after - before).flat[0], atol=1e-5)  # one shift: no ranking changed
@@ -106,13 +108,13 @@ def test_youden_makes_a_relation_false_of_the_pairs_no_description_rules_out():
     assert (explained[:, 0, 1] > 0).all() and (explained[:, 2, 1] > 0).any()
     balls = _scores(model, scenes, "ball")
     report = calibrate(model, insts, chart, scenes.__getitem__,
-                       CalibrationSettings(rounds=2, categories=False, relation_rule="youden"))  # fmt: skip
+                       CalibrationSettings(rounds=2, categories=False, rule="youden"))  # fmt: skip
     after = _scores(model, scenes, "beside-rel")
     assert (after[:, 0, 1] > 0).all() and (after[:, 2, 1] < 0).all()
     assert report.shifts["beside-rel"] < 0 and "ball" not in report.shifts
     assert np.array_equal(_scores(model, scenes, "ball"), balls)  # categories: not moved
 
 
-def test_an_unknown_relation_rule_is_refused():
-    with pytest.raises(ValueError, match="relation_rule"):
-        CalibrationSettings(relation_rule="mean")
+def test_an_unknown_rule_is_refused():
+    with pytest.raises(ValueError, match="rule"):
+        CalibrationSettings(rule="mean")

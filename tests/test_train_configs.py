@@ -91,7 +91,7 @@ def test_relation_thresholds_are_the_relation_labels_with_the_relations_calibrat
     labels, thresholds = trainer_settings(_cfg(["experiment=relation_labels"])), trainer_settings(
         _cfg(["experiment=relation_thresholds"]))
     assert labels.calibration.rounds == 0
-    assert thresholds.calibration == replace(labels.calibration, rounds=2, categories=False, relation_rule="youden")
+    assert thresholds.calibration == replace(labels.calibration, rounds=2, categories=False, rule="youden")
     assert replace(thresholds, calibration=labels.calibration) == labels
 
 

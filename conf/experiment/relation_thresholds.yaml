@@ -1,5 +1,5 @@
 # @package _global_
-# Relation thresholds (issue 16; lsp_torch/learning/calibration.py, relation_rule=youden): the relation labels
+# Relation thresholds (issue 16; lsp_torch/learning/calibration.py, rule=youden): the relation labels
 # (experiment=relation_labels) plus, after the last epoch, each relation's bias moved to the threshold that best
 # tells the pairs the training explanations rely on from all pairs of the training scenes (Youden's J), so "in
 # front of" holds of the pairs in front and not of every pair; the category biases are left where training put them.
@@ -16,4 +16,4 @@ trainer:
   calibration:
     rounds: 2
     categories: false
-    relation_rule: youden
+    rule: youden

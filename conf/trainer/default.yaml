@@ -37,7 +37,7 @@ calibration:         # each classifier's bias moved to the threshold the trainin
   rounds: 0          # rounds of re-explaining and moving (0: off, the paper's learner)
   relations: true    # the relation classifiers' biases too
   categories: true   # the category classifiers' biases (false: the relations' only)
-  relation_rule: explained  # explained: the instances the explanations decide; youden: the relied-on pairs against all pairs of the training scenes
+  rule: explained    # explained: the instances the explanations decide; youden: the relied-on instances against all of the training scenes'
 average: false       # keep the running average of the parameters over all steps (averaged subgradient)
 resume: false        # continue an interrupted run from its last checkpoint
 overwrite: false     # train anew where the run folder already holds a fold (of any config); else it must match

@@ -11,11 +11,12 @@ base trades one word of a conjunction against another ("the blue cube" met by ca
 explanations then change with the biases, so it runs for a few rounds.
 
 A relation is seldom forced false: in GRE3D3's one-ball scenes "the ball in front of the cube" rules nothing out,
-so "in front of" keeps holding of most pairs. ``relation_rule="youden"`` instead puts each relation's threshold
-where it best tells the pairs the explanations rely on from all pairs of the training scenes (the most true
-positive rate less false positive rate, the unlabelled pairs counted as false). Where the relied-on pairs are a
-sample of the true ones that does not depend on their scores, that is the threshold that does the same for the
-pairs that do hold: the unlabelled true pairs lower both rates alike.
+so "in front of" keeps holding of most pairs. ``rule="youden"`` instead puts each predicate's threshold where it
+best tells the instances the explanations rely on from all instances of the training scenes (every object for a
+category, every ordered pair of two for a relation): the most true positive rate less false positive rate, the
+unlabelled instances counted as false. Where the relied-on instances are a sample of the true ones that does not
+depend on their scores, that is the threshold that does the same for the instances that do hold: the unlabelled
+true ones lower both rates alike.
 """
 
 from __future__ import annotations
@@ -32,14 +33,15 @@ from lsp_torch.learning.explanation_labels import ExplanationLabels
 from lsp_torch.learning.model import Candidate, LSPModel
 from lsp_torch.perception.features import SceneFeatures
 
-#: Per scene, the relation pairs ``(relation, first, second)`` some training explanation relies on.
-Relied = dict[str, set[tuple[str, int, int]]]
+#: Per scene, the instances some training explanation relies on: ``(category, object)`` and
+#: ``(relation, first, second)``.
+Relied = dict[str, set[tuple[str, int] | tuple[str, int, int]]]
 
-__all__ = ["CalibrationSettings", "CalibrationReport", "RELATION_RULES", "best_shift", "calibrate"]
+__all__ = ["CalibrationSettings", "CalibrationReport", "RULES", "best_shift", "calibrate"]
 
-#: How a relation's threshold is chosen: from the instances the explanations decide, or by Youden's J between
-#: the pairs they rely on and all pairs of the training scenes.
-RELATION_RULES = ("explained", "youden")
+#: How a threshold is chosen: from the instances the explanations decide, or by Youden's J between the instances
+#: they rely on and all instances of the training scenes.
+RULES = ("explained", "youden")
 
 
 @dataclass(frozen=True)
@@ -49,11 +51,11 @@ class CalibrationSettings:
     rounds: int = 0  # rounds of re-explaining the training descriptions and moving the biases (0: off)
     relations: bool = True  # move the relation classifiers' biases too
     categories: bool = True  # move the category classifiers' biases
-    relation_rule: str = "explained"  # one of RELATION_RULES
+    rule: str = "explained"  # one of RULES
 
     def __post_init__(self) -> None:
-        if self.relation_rule not in RELATION_RULES:
-            raise ValueError(f"trainer.calibration.relation_rule: {self.relation_rule!r}, not one of {RELATION_RULES}")
+        if self.rule not in RULES:
+            raise ValueError(f"trainer.calibration.rule: {self.rule!r}, not one of {RULES}")
 
 
 @dataclass
@@ -114,6 +116,7 @@ def _explained(
             continue
         explained += 1
         labels = ExplanationLabels.of(d)
+        relied.setdefault(inst.scene_id, set()).update(labels.categories)
         g = model.grounding
         truth = np.round(d.solution.categories(d.structure)) > 0.5
         said: dict[tuple[str, int], bool] = {inst_: True for inst_ in labels.categories}
@@ -145,20 +148,23 @@ def _explained(
 
 def _relied_against_all(
     model: LSPModel, relied: Relied, scenes: Sequence[str], features: Callable[[str], SceneFeatures]
-) -> dict[str, list[tuple[float, bool]]]:
-    """Per relation some explanation relies on, the (score, relied on) of every ordered pair of distinct objects
-    of the training scenes."""
+) -> tuple[dict[str, list[tuple[float, bool]]], dict[str, list[tuple[float, bool]]]]:
+    """Per category and per relation some explanation relies on, the (score, relied on) of every object, and of
+    every ordered pair of two objects, of the training scenes."""
     g = model.grounding
-    used = sorted({p for pairs in relied.values() for p, _, _ in pairs})
-    out: dict[str, list[tuple[float, bool]]] = {p: [] for p in used}
+    used = {k for on in relied.values() for k in on}
+    cats: dict[str, list[tuple[float, bool]]] = {k[0]: [] for k in sorted(used) if len(k) == 2}
+    rels: dict[str, list[tuple[float, bool]]] = {k[0]: [] for k in sorted(used) if len(k) == 3}
     for sid in scenes:
-        _, rel_np = model.numpy_scores(features(sid))
+        cat_np, rel_np = model.numpy_scores(features(sid))
         on = relied.get(sid, set())
-        n = rel_np.shape[-1]
-        for p in used:
+        n = cat_np.shape[-1]
+        for p, out in cats.items():
+            out += [(float(cat_np[g.cat_index[p], e]), (p, e) in on) for e in range(n)]
+        for p, out in rels.items():
             m = rel_np[g.rel_index[p]]
-            out[p] += [(float(m[a, b]), (p, a, b) in on) for a in range(n) for b in range(n) if a != b]
-    return out
+            out += [(float(m[a, b]), (p, a, b) in on) for a in range(n) for b in range(n) if a != b]
+    return cats, rels
 
 
 def calibrate(
@@ -171,20 +177,21 @@ def calibrate(
     """Move the biases of ``model``'s classifiers in place (see the module docstring)."""
     report = CalibrationReport()
     g = model.grounding
-    youden = settings.relation_rule == "youden"
+    youden = settings.rule == "youden"
     scenes = sorted({inst.scene_id for inst in train})
     for _ in range(settings.rounds):
         cats, rels, relied, explained = _explained(model, train, candidates, features, settings.relations)
-        if youden and settings.relations:
-            rels = _relied_against_all(model, relied, scenes, features)
+        if youden:
+            cats, all_rels = _relied_against_all(model, relied, scenes, features)
+            rels = all_rels if settings.relations else {}
         moved, agree_before, agree_after, n = [], 0, 0, 0
-        tables = [(cats, g.cat_index, g.cat_bias, False)] if settings.categories else []
-        tables.append((rels, g.rel_index, g.rel_bias, youden))
-        for table, index, bias, balanced in tables:
+        tables = [(cats, g.cat_index, g.cat_bias)] if settings.categories else []
+        tables.append((rels, g.rel_index, g.rel_bias))
+        for table, index, bias in tables:
             for p, labelled in table.items():
                 s = np.array([v for v, _ in labelled])
                 y = np.array([t for _, t in labelled], dtype=bool)
-                delta = best_shift(s, y, balanced)
+                delta = best_shift(s, y, youden)
                 agree_before += int(((s > 0) == y).sum())
                 agree_after += int(((s + delta > 0) == y).sum())
                 n += len(s)
