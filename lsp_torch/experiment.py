@@ -119,7 +119,8 @@ def prepare(cfg: DictConfig) -> tuple[Corpus, dict[str, PerceivedScene], list[Fo
 def _build_model(cfg: DictConfig, corpus: Corpus, fold: Fold, perceived: dict[str, PerceivedScene]) -> LSPModel:
     settings = model_settings(cfg)
     lexicon = induce_lexicon([corpus.examples[i].text for i in fold.train], settings.determiners,
-                             float(cfg.parser.min_tag_share), tuple(cfg.parser.noun_categories))  # fmt: skip
+                             float(cfg.parser.min_tag_share), tuple(cfg.parser.noun_categories),
+                             bool(cfg.parser.locations))  # fmt: skip
     train_scenes = sorted({corpus.examples[i].scene_id for i in fold.train})
     normalizer = FeatureNormalizer.fit([perceived[s].features for s in train_scenes], block_powers(cfg))
     any_scene = next(iter(perceived.values())).features

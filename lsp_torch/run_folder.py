@@ -55,6 +55,7 @@ ADDED_KEYS = {"model.soft_penalty": 1.0, "dev_folds": 0, "data.generator.scene.s
               "trainer.object_kind.weight": 0.0, "trainer.object_kind.margin": 1.0,
               "trainer.calibration.rounds": 0, "trainer.calibration.relations": True,
               "trainer.calibration.categories": True, "trainer.calibration.rule": "explained",
+              "parser.locations": False,
               "trainer.l2_relations": None, "trainer.exclusivity.relations": 0.0,
               "data.generator.render.table_albedo": [0.62, 0.56, 0.47], "data.generator.render.depth": True,
               "features.mask_relations": False, "features.mask_contact_px": 3,

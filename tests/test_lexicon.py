@@ -1,3 +1,8 @@
+import torch
+
+from lsp_torch.evaluation.oracle import denotes_exactly
+from lsp_torch.semantics.chart import ChartParser
+from lsp_torch.semantics.graph import BoolKB
 from lsp_torch.semantics.lexicon import Lexicon, induce_lexicon
 from lsp_torch.semantics.notation import from_string
 from lsp_torch.semantics.tokens import tokenize
@@ -74,3 +79,26 @@ def test_left_stays_left_where_the_tagger_reads_the_verb_leave():
     assert verbs == ["sit", "lie"]
     lex = induce_lexicon(["the cube left of the ball", "the ball to the left of the cube"])
     assert "left-rel" in lex.relations and not any(p.startswith("leave") for p in lex.relations | lex.categories)
+
+
+def test_a_place_word_reads_as_a_location_only_when_asked():
+    """"the cube on the right" among two cubes and a ball on the far right: LSP+det without locations can only
+    read "the right" as a landmark (so "on" is taught on whatever "right" picks); with them, the right cube."""
+    texts = ["the cube on the right", "the ball on the cube"]
+    kb = BoolKB(3, categories={"cube": torch.tensor([True, True, False]), "ball": torch.tensor([False, False, True]),
+                               "right": torch.tensor([False, True, False])},
+                relations={"on-rel": torch.zeros(3, 3, dtype=torch.bool)})  # fmt: skip
+    found = {}
+    for locations in (False, True):
+        lex = induce_lexicon(texts, "lsp_det", locations=locations)
+        parses = ChartParser(lex).parse(tokenize(texts[0]), {"skip": -1.0}, k=10)
+        found[locations] = {str(p.term) for p in parses}
+        assert not any(denotes_exactly(p.term, kb, 0, "literal") for p in parses)
+        assert any(denotes_exactly(p.term, kb, 1, "literal") for p in parses) == locations
+        landmark = ChartParser(lex).parse(tokenize(texts[1]), {"skip": -1.0}, k=10)
+        assert "λx.the{x|∃y.ball(x) ∧ on-rel(x,y) ∧ the{y|cube(y)}}" in {str(p.term) for p in landmark}
+    assert "λx.the{x|cube(x) ∧ right(x)}" in found[True] - found[False]
+    assert all("on-rel" in t for t in found[False] if "right" in t)
+    lex = induce_lexicon(texts, "lsp_det", locations=True)
+    assert Lexicon.from_json(lex.to_json()).locations
+    assert {e.id for e in Lexicon.from_json(lex.to_json()).entries["right"]} == {e.id for e in lex.entries["right"]}

@@ -97,11 +97,12 @@ def oracle_check(
     prune: bool = True,
     min_tag_share: float = 0.2,
     noun_categories: tuple[str, ...] = NOUN_CATEGORIES,
+    locations: bool = False,
 ) -> OracleResult:
     """Run the oracle checks over every description of ``corpus``."""
     texts = [e.text for e in corpus.examples]
     tokens = tokenize_many(texts)
-    lex = {mode: induce_lexicon(texts, mode, min_tag_share, noun_categories) for mode in ("lsp", "lsp_det")}
+    lex = {mode: induce_lexicon(texts, mode, min_tag_share, noun_categories, locations) for mode in ("lsp", "lsp_det")}
     kbs = {mode: _kbs(corpus, lex[mode], gold) for mode in lex}
     parsers = {mode: ChartParser(lex[mode], rules=rules, beam=beam) for mode in lex}
     covered = correct = correct_rel = n_rel = correct_det = correct_det_rr = 0

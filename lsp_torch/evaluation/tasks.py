@@ -38,6 +38,7 @@ def oracle_task(cfg: DictConfig) -> dict:
         prune=cfg.task.prune,
         min_tag_share=cfg.parser.min_tag_share,
         noun_categories=tuple(cfg.parser.noun_categories),
+        locations=bool(cfg.parser.locations),
     )
     report = result.as_report()
     report["corpus"] = {"name": corpus.name, "examples": len(corpus), "skipped_rows": len(corpus.skipped)}

@@ -50,6 +50,7 @@ class OnlineSettings:
     l2: float = 0.3
     min_tag_share: float = 0.2
     noun_categories: tuple[str, ...] = NOUN_CATEGORIES
+    locations: bool = False
     seed: int = 0
     # The word-meaning priors, as in training (conf/interact.yaml takes them from ``trainer``; all off by default)
     exclusivity: ExclusivitySettings = ExclusivitySettings()
@@ -70,7 +71,8 @@ class Taught:
 
 def grow(model: LSPModel, texts: list[str], settings: OnlineSettings) -> LSPModel:
     """The model with the lexicon induced from ``texts``; known predicates and parse features keep their weights."""
-    lexicon = induce_lexicon(texts, model.settings.determiners, settings.min_tag_share, settings.noun_categories)
+    lexicon = induce_lexicon(texts, model.settings.determiners, settings.min_tag_share, settings.noun_categories,
+                             settings.locations)
     old = model.grounding
     new = LSPModel(lexicon, model.normalizer, int(old.cat_weight.shape[1]), int(old.rel_weight.shape[1]),
                    model.settings, model.solver, seed=settings.seed)  # fmt: skip

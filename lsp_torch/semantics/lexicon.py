@@ -28,6 +28,8 @@ VERB       also ``(N\\N)/(N\\N) : λm.m`` ("sitting on the cube", "located in fr
 be         ``N/N : λf.f``, ``NP/NP : λf.f``, ``(N\\N)/(N\\N) : λr.r``
 DET        ``NP/N : λf.f``; LSP+det: the ``λf.λx.the{x|f(x)}``, a ``λf.λx.a{x|f(x)}``;
            also the identity that wraps a relation word
+locations  (``locations=True``) nouns and adjectives also get the location reading of "on the left":
+           ``((N\\N)\\((N\\N)/NP))\\(NP/N) : λd.λr.λg.λx.g(x) ∧ w(x)``
 =========  =====================================================================================
 
 Complex prepositions ("in front of", "on top of", "to the right of", "on the left") put a relation noun between
@@ -37,6 +39,13 @@ preposition also wraps a modifier, ``(N\\N)/(N\\N) : λm.m`` ("on" before "top o
 ``NP/NP : λf.f`` ("of" before the landmark). A determiner does not wrap a modifier: it would let the landmark's
 words describe the referent and drop the presupposition. Which reading is right is the parse model's to learn;
 the word-skipping alternative stays.
+
+"The cube on the right" names no landmark: "on the right" says where the cube is. Without a location reading
+LSP+det must read it as ``on-rel(x,y) ∧ the{y|right(y)}`` (its "the" can neither be skipped nor wrap a modifier),
+which teaches "on" on whatever pair "right" picks. With ``locations`` a noun or adjective takes the determiner
+and the preposition before it as arguments and keeps only its own category, ``λg.λx.g(x) ∧ right(x)``; the entry
+is the word's own (``lex:right := ...``), so the parse model learns which words are places, and the
+determiner's presupposition is absorbed only there.
 """
 
 from __future__ import annotations
@@ -68,6 +77,9 @@ MODIFIER_IDENTITY = ("(N\\N)/(N\\N)", "λm:<<e,t>,<e,t>>.m")
 #: An adjective before a relation word names the relation ("on the right side of": right-rel, "side" is light)
 RELATION_NAMING = "((N\\N)/NP)/((N\\N)/NP)"
 PHRASE_IDENTITY = ("NP/NP", "λf.f")
+_DET = "<e,t>,<e,t>"
+#: "on the left": a place word consumes the determiner, then the preposition, and modifies the noun before them
+LOCATION = "((N\\N)\\((N\\N)/NP))\\(NP/N)"
 
 
 @dataclass(frozen=True)
@@ -112,6 +124,10 @@ def _rel_entry(w: str) -> tuple[str, str]:
     return ("(N\\N)/NP", f"λf.λg.λx.∃y.g(x) ∧ {w}{RELATION_SUFFIX}(x,y) ∧ f(y)")
 
 
+def _location_entry(w: str) -> tuple[str, str]:
+    return (LOCATION, f"λd:<{_DET}>.λr:<{_REL}>.λg.λx.g(x) ∧ {w}(x)")
+
+
 def _naming_entry(w: str) -> tuple[str, str]:
     return (RELATION_NAMING, f"λr:<{_REL}>.λf.λg.λx.∃y.g(x) ∧ {w}{RELATION_SUFFIX}(x,y) ∧ f(y)")
 
@@ -127,6 +143,7 @@ class Lexicon:
     relations: set[str] = field(default_factory=set)
     unskippable: set[str] = field(default_factory=set)
     noun_categories: tuple[str, ...] = NOUN_CATEGORIES
+    locations: bool = False
 
     def __len__(self) -> int:
         return sum(len(v) for v in self.entries.values())
@@ -186,6 +203,8 @@ class Lexicon:
             relation = True
         for cat, term in _cat_entries(name, cat_modes):
             self.add(word, lemma, cat, term, pos)
+        if self.locations and pos in (*NOUN_TAGS, "ADJ"):
+            self.add(word, lemma, *_location_entry(name), pos)
         if cat_modes:
             self.categories.add(name)
         if relation:
@@ -217,7 +236,7 @@ class Lexicon:
         ]
         lemmas = {w: sorted({str(e.term) for e in es}) for w, es in sorted(self.by_lemma.items())}
         return json.dumps(
-            {"mode": self.mode, "noun_categories": list(self.noun_categories),
+            {"mode": self.mode, "noun_categories": list(self.noun_categories), "locations": self.locations,
              "entries": rows, "lemmas": list(lemmas), "unskippable": sorted(self.unskippable),
              "categories": sorted(self.categories), "relations": sorted(self.relations),
              "by_lemma": [{"lemma": lem, "word": e.word, "category": str(e.category), "term": str(e.term),
@@ -228,7 +247,8 @@ class Lexicon:
     @classmethod
     def from_json(cls, text: str) -> Lexicon:
         data = json.loads(text)
-        lex = cls(mode=data["mode"], noun_categories=tuple(data.get("noun_categories", NOUN_CATEGORIES)))
+        lex = cls(mode=data["mode"], noun_categories=tuple(data.get("noun_categories", NOUN_CATEGORIES)),
+                  locations=data.get("locations", False))
         for row in data["entries"]:
             entry = LexEntry(row["word"], parse_category(row["category"]), from_string(row["term"]), row["source"])
             lex.entries.setdefault(row["word"], []).append(entry)
@@ -266,12 +286,14 @@ def induce_lexicon(
     mode: str = "lsp",
     min_tag_share: float = 0.2,
     noun_categories: Sequence[str] = NOUN_CATEGORIES,
+    locations: bool = False,
 ) -> Lexicon:
     """Induce a lexicon from training utterances.
 
     A word gets entries for each POS tag it carries in at least ``min_tag_share`` of its occurrences, so that
     occasional tagger slips ("green" as a proper noun) do not add readings the word never has.
-    ``noun_categories`` are the syntactic types of nouns' category entries (a subset of N, N/N, N\\N).
+    ``noun_categories`` are the syntactic types of nouns' category entries (a subset of N, N/N, N\\N);
+    ``locations`` adds the location reading of "on the left" to nouns and adjectives.
     """
     bad = set(noun_categories) - set(NOUN_CATEGORIES)
     if bad or "N" not in noun_categories:
@@ -284,7 +306,7 @@ def induce_lexicon(
     for toks in tokenize_many(texts):
         for tok in toks:
             seen.setdefault(tok.text.lower(), Counter())[tok] += 1
-    lex = Lexicon(mode=mode, noun_categories=tuple(noun_categories))
+    lex = Lexicon(mode=mode, noun_categories=tuple(noun_categories), locations=locations)
     for word in sorted(seen):
         counts = seen[word]
         total = sum(counts.values())
