@@ -8,6 +8,7 @@ from dataclasses import replace
 import pytest
 import torch
 from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf, open_dict
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
 from lsp_torch.config import PROJECT_ROOT
@@ -307,6 +308,21 @@ def test_a_variant_trained_for_an_evaluation_gets_every_setting_it_was_given():
     assert plain.features.mask_relations is False and plain.segmentation.params.color_step == 18
     assert plain.trainer.resume is False and plain.trainer.overwrite is False
     assert plain.n_jobs == 2 and _variant_cfg(_evaluate(["data=gre3d3", "n_jobs=1"]), "lsp").n_jobs == 1  # in a sweep
+
+
+def test_a_variant_gets_the_parse_weights_of_the_parser_it_was_given():
+    """``evaluate.py parser=relation_prior``: the parse features' names (``type:ADP:(N\\N)/NP``) are no override
+    path, so the variant's config failed to compose before; now it holds the evaluation's weights, new ones too."""
+    from lsp_torch.evaluation.denotation import _variant_cfg
+
+    evaluation = _evaluate(["data=gre3d3", "parser=relation_prior", "parser.locations=true"])
+    assert len(evaluation.parser.init_weights) == 5
+    with open_dict(evaluation.parser.init_weights):
+        evaluation.parser.init_weights["type:NOUN:((N\\N)\\((N\\N)/NP))\\(NP/N)"] = 0.5
+    variant = _variant_cfg(evaluation, "lsp_det")
+    assert OmegaConf.to_container(variant.parser.init_weights) == OmegaConf.to_container(evaluation.parser.init_weights)
+    assert variant.parser.locations is True
+    assert dict(_variant_cfg(_evaluate(["data=gre3d3"]), "lsp").parser.init_weights) == {"skip": -1.0}
 
 
 def _evaluate(overrides: list[str]):  # type: ignore[no-untyped-def]

@@ -10,6 +10,7 @@ first, with the same data, split, segmentation and seed.
 from __future__ import annotations
 
 import logging
+import re
 from pathlib import Path
 from typing import Any
 
@@ -41,6 +42,9 @@ VARIANTS = ("lsp_det", "lsp_det_relational", "lsp_det_soft", "lsp")
 #: Config nodes a variant trained on demand takes from the evaluation's config, every setting of them (with
 #: ``trainer.resume`` and ``trainer.overwrite``: an interrupted evaluation continues its variants' folds).
 SHARED_NODES = ("trainer", "segmentation", "features", "parser")
+#: A key an override path can name, and the characters a dict key in an override value must escape.
+_NAME = re.compile(r"[A-Za-z_][\w\-]*")
+_ESCAPE = re.compile(r"[\\()\[\]{}:=, \t]")
 
 
 def _variant_cfg(cfg: DictConfig, variant: str, by_generator: bool = False) -> DictConfig:
@@ -60,13 +64,30 @@ def _variant_cfg(cfg: DictConfig, variant: str, by_generator: bool = False) -> D
     else:
         overrides += [f"data.root={data_root(cfg)}", f"data.gold_lexicon={gold_lexicon_path(cfg)}"]
     base, asked = _shared(_compose_train(overrides)), _shared(cfg)
-    overrides += [f"{k}={_override_value(v)}" for k, v in asked.items() if base.get(k) != v]
+    overrides += [_override(k, v) for k, v in asked.items() if base.get(k) != v]
     return _compose_train([*overrides, *cfg.task.get("train_overrides", [])])
 
 
 def _shared(cfg: DictConfig) -> dict[str, Any]:
     return {f"{node}.{k}": v for node in SHARED_NODES
-            for k, v in flatten(OmegaConf.to_container(cfg[node], resolve=True)).items()}  # type: ignore[arg-type]  # fmt: skip
+            for k, v in _overridable(OmegaConf.to_container(cfg[node], resolve=True)).items()}  # type: ignore[arg-type]  # fmt: skip
+
+
+def _overridable(node: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """``flatten``, except that a mapping with a key an override path cannot name (the parse features of
+    ``parser.init_weights``: ``type:ADP:(N\\N)/NP``) stays one value, written as a dict."""
+    out: dict[str, Any] = {}
+    for key, value in node.items():
+        if isinstance(value, dict) and all(_NAME.fullmatch(str(k)) for k in value):
+            out.update(_overridable(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def _override(key: str, value: Any) -> str:
+    """The override that sets ``key`` to ``value``; a dict is merged into the node (``++``: it may add keys)."""
+    return f"++{key}={_override_value(value)}" if isinstance(value, dict) else f"{key}={_override_value(value)}"
 
 
 def _override_value(value: Any) -> str:
@@ -79,7 +100,13 @@ def _override_value(value: Any) -> str:
         return repr(value)
     if isinstance(value, list | tuple):
         return "[" + ",".join(_override_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ",".join(f"{_ESCAPE.sub(_escaped, str(k))}:{_override_value(v)}" for k, v in value.items()) + "}"
     return "'" + str(value).replace("'", "\\'") + "'"
+
+
+def _escaped(match: re.Match[str]) -> str:
+    return "\\" + match.group(0)
 
 
 def _compose_train(overrides: list[str]) -> DictConfig:
