@@ -33,6 +33,7 @@ GROUPS = {
     "experiment": ["oracle_boxes", "by_participant", "smoke", "explanation_labels", "shape_bias", "object_nouns",
                    "relation_words", "proximity", "exclusive_words", "relation_labels", "relation_thresholds"],
     "data": ["gre3d3", "synthetic"],
+    "parser": ["default", "relation_prior", "locations"],
 }
 
 
