@@ -31,7 +31,8 @@ GROUPS = {
     "trainer": ["default", "fast"],
     "logger": ["tensorboard", "none"],
     "experiment": ["oracle_boxes", "by_participant", "smoke", "explanation_labels", "shape_bias", "object_nouns",
-                   "relation_words", "proximity", "exclusive_words", "relation_labels", "relation_thresholds"],
+                   "relation_words", "proximity", "exclusive_words", "relation_labels", "relation_thresholds",
+                   "explanation_labels_long"],
     "data": ["gre3d3", "synthetic"],
     "parser": ["default", "relation_prior", "locations"],
 }
@@ -95,6 +96,13 @@ def test_relation_thresholds_are_the_relation_labels_with_the_relations_calibrat
     assert labels.calibration.rounds == 0
     assert thresholds.calibration == replace(labels.calibration, rounds=2, categories=False, rule="youden")
     assert replace(thresholds, calibration=labels.calibration) == labels
+
+
+def test_the_long_explanation_labels_are_the_explanation_labels_trained_twelve_times_as_long():
+    labels, long = trainer_settings(_cfg(["experiment=explanation_labels"])), trainer_settings(
+        _cfg(["experiment=explanation_labels_long"]))
+    assert labels.epochs == 4 and long.epochs == 48
+    assert replace(long, epochs=labels.epochs) == labels
 
 
 def test_the_interactive_page_takes_an_experiments_priors():
