@@ -32,7 +32,7 @@ GROUPS = {
     "logger": ["tensorboard", "none"],
     "experiment": ["oracle_boxes", "by_participant", "smoke", "explanation_labels", "shape_bias", "object_nouns",
                    "relation_words", "proximity", "exclusive_words", "relation_labels", "relation_thresholds",
-                   "explanation_labels_long"],
+                   "explanation_labels_long", "exclusive_labels_long"],
     "data": ["gre3d3", "synthetic"],
     "parser": ["default", "relation_prior", "locations"],
 }
@@ -103,6 +103,15 @@ def test_the_long_explanation_labels_are_the_explanation_labels_trained_twelve_t
         _cfg(["experiment=explanation_labels_long"]))
     assert labels.epochs == 4 and long.epochs == 48
     assert replace(long, epochs=labels.epochs) == labels
+
+
+def test_the_long_exclusive_labels_add_the_exclusivity_prior_after_half_the_epochs():
+    long, exclusive = trainer_settings(_cfg(["experiment=explanation_labels_long"])), trainer_settings(
+        _cfg(["experiment=exclusive_labels_long"]))
+    assert long.exclusivity.weight == 0
+    assert exclusive.exclusivity == replace(long.exclusivity, weight=0.3, margin=0.0, warmup=24)
+    assert exclusive.exclusivity.warmup == exclusive.epochs // 2
+    assert replace(exclusive, exclusivity=long.exclusivity) == long
 
 
 def test_the_interactive_page_takes_an_experiments_priors():

@@ -1,5 +1,6 @@
 # @package _global_
-# The explanation labels trained longer (issue 16): synthetic_biased's setting. Its landmarks are named in a fifth
+# The explanation labels trained longer (issue 16): synthetic_biased's setting in session 31 (session 32 adds the
+# exclusivity prior after a warm-up: experiment=exclusive_labels_long). Its landmarks are named in a fifth
 # of 600 descriptions and every target is a mug, so which object "the box" picks is latent and settles over many
 # passes; four epochs (the default, set on GRE3D3 in session 2) stop it half way.
 #   python evaluate.py task=denotation data=synthetic_biased experiment=explanation_labels_long 'task.variants=[lsp_det]'
