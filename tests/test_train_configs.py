@@ -105,11 +105,11 @@ def test_the_long_explanation_labels_are_the_explanation_labels_trained_twelve_t
     assert replace(long, epochs=labels.epochs) == labels
 
 
-def test_the_long_exclusive_labels_add_the_exclusivity_prior_after_half_the_epochs():
+def test_the_long_exclusive_labels_add_the_exclusivity_priors_after_half_the_epochs():
     long, exclusive = trainer_settings(_cfg(["experiment=explanation_labels_long"])), trainer_settings(
         _cfg(["experiment=exclusive_labels_long"]))
-    assert long.exclusivity.weight == 0
-    assert exclusive.exclusivity == replace(long.exclusivity, weight=0.3, margin=0.0, warmup=24)
+    assert long.exclusivity.weight == 0 and long.exclusivity.relations == 0
+    assert exclusive.exclusivity == replace(long.exclusivity, weight=0.3, relations=0.3, margin=0.0, warmup=24)
     assert exclusive.exclusivity.warmup == exclusive.epochs // 2
     assert replace(exclusive, exclusivity=long.exclusivity) == long
 
